@@ -245,20 +245,23 @@ def main():
         print(render_sheet(a.sequence, body, a.objects, os.path.join(a.out, name + ".png"), a.frames, a.size, a.colors,
                            a.closeup, at))
         return
-    files = sorted(glob.glob(os.path.join(a.data, "*", "*.npz")))
+    files = sorted(f for split in ("train", "val", "test") for f in glob.glob(os.path.join(a.data, split, "*.npz")))
     by_intent = {}
     for f in files:
         parts = os.path.basename(f)[:-4].split("_")
-        if len(parts) != 4 or parts[0] != a.subject:
+        if len(parts) != 4:
             continue
-        by_intent.setdefault(parts[2], []).append((parts[1], f))
+        by_intent.setdefault(parts[2], []).append((parts[0], parts[1], f))
     intents = [i for i in a.intents.split(",") if i] or sorted(by_intent)
     for intent in intents:
         cands = by_intent.get(intent, [])
         if not cands:
-            print(f"render_dataset: no {a.subject} sequence for {intent}", file=sys.stderr)
+            print(f"render_dataset: no sequence for {intent}", file=sys.stderr)
             continue
-        pick = [f for o, f in cands if o == PREFERRED.get(intent)] or [cands[0][1]]
+        # The subject's sequence with the preferred object, else the subject's, else any subject's.
+        pref = PREFERRED.get(intent)
+        pick = ([f for s, o, f in cands if s == a.subject and o == pref] or [f for s, o, f in cands if s == a.subject]
+                or [f for s, o, f in cands if o == pref] or [cands[0][2]])
         out = os.path.join(a.out, f"dataset_{intent}.png")
         print(render_sheet(pick[0], body, a.objects, out, a.frames, a.size, a.colors))
 

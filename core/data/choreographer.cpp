@@ -525,7 +525,7 @@ TakeBuilder::TakeBuilder(const Choreographer& ch, const TakeSpec& spec)
     elbow_flex_[s] = u(0.5, 0.75);
     arm_fwd_[s] = u(-0.05, 0.12);
   }
-  root_stand_ = Vec3(0, J(0).y() + (ankle_[0].y() - J(7).y()) - u(0.012, 0.02), 0);
+  root_stand_ = Vec3(0, J(0).y() + (ankle_[0].y() - J(7).y()) - u(0.008, 0.015), 0);
   stand_ = trunk_frame(Trunk{});
   sternum_ = stand_.p[9] + Vec3(0, 0.04, 0.10);
   eye_height_ = landmark(stand_, R_.head.eyes).y();
@@ -669,13 +669,13 @@ Trunk TakeBuilder::reach_posture(const HandRig& h, const Vec3& wrist) const {
   const double reach = 0.96 * (h.arm.l1 + h.arm.l2);
   // A little lean is natural for anything low on the table in front, more when the arm is short.
   const double comfort = std::clamp((rel.z() - 0.15) / 0.35, 0.0, 1.0) * std::clamp((1.25 - wrist.y()) / 0.4, 0.0, 1.0) * 0.08;
-  // Lean (up to 0.5 rad) and bend the knees (up to 12 cm) together, the knees taking more of
+  // Lean (up to 0.5 rad) and bend the knees (up to 6 cm) together, the knees taking more of
   // low targets: the CMU subjects keep the spine within ~15 degrees.
   const double low = std::clamp((1.05 - wrist.y()) / 0.25, 0.0, 1.0);
   const auto posture = [&](double s) {
     Trunk p = tr;
     p.lean = comfort + s * (0.5 - comfort);
-    p.knee = s * (0.03 + 0.09 * low);
+    p.knee = s * (0.015 + 0.045 * low);
     return p;
   };
   double lo = 0, hi = 1;
@@ -705,13 +705,42 @@ HandGrasp TakeBuilder::choose_grasp(const HandRig& h, const Rigid& O, bool pair)
   const Vec3 shoulder = stand_.p[h.shoulder];
   std::vector<std::pair<double, GraspSpec>> cands;
   const double jitter = u(-0.15, 0.15);
+  // The held program's most demanding key (the highest one): a grasp must also suit it, or the
+  // hand arrives at the mouth or overhead with an impossible wrist (best of a few yaws for a
+  // round object).
+  size_t peak = 0;
+  double peak_y = -1e9;
+  for (size_t i = 1; i < prog_.keys.size(); ++i) {
+    if (prog_.keys[i].hand_oriented || prog_.keys[i].free) continue;
+    const double y = key_pose(i, stand_, Rigid{}).t.y();
+    if (y > peak_y && y > O.t.y() + 0.2) peak_y = y, peak = i;
+  }
+  const auto cost_of = [&](const GraspSpec& s) {
+    const Rigid W = place_hand(R_, h.side, *geo_, O, s);
+    double c = arm_cost(h, W);
+    if (peak > 0) {
+      const Rigid rel = W.inverse() * O;
+      double best = 1e30;
+      const double saved = key_yaw_[peak];
+      for (double y : round_ ? std::vector<double>{-2.1, -1.05, 0.0, 1.05, 2.1, 3.14} : std::vector<double>{-0.5, 0.0, 0.5}) {
+        key_yaw_[peak] = y;
+        best = std::min(best, arm_cost(h, key_pose(peak, stand_, rel) * rel.inverse()));
+      }
+      key_yaw_[peak] = saved;
+      c += best;
+    }
+    return c;
+  };
   for (int e = 0; e < 3; ++e) {
     for (double v : {-1.0, -0.5, 0.0, 0.5, 1.0}) {
       GraspSpec s = grasp_spec(info_, h, O, shoulder, pair, std::clamp(v + jitter, -1.0, 1.0), e, rng_);
-      cands.push_back({arm_cost(h, place_hand(R_, h.side, *geo_, O, s)), s});
-      // The same with the fingers pointing further down (a more upright hand).
-      s.finger_pref = (s.finger_pref.normalized() - 0.5 * Vec3::UnitY()).normalized();
-      cands.push_back({arm_cost(h, place_hand(R_, h.side, *geo_, O, s)) + 0.02, s});
+      cands.push_back({cost_of(s), s});
+      // The same with the fingers more level (carried up to the face) and further down.
+      const Vec3 f0 = s.finger_pref.normalized();
+      s.finger_pref = horizontal(f0);
+      cands.push_back({cost_of(s) + 0.02, s});
+      s.finger_pref = (f0 - 0.5 * Vec3::UnitY()).normalized();
+      cands.push_back({cost_of(s) + 0.02, s});
     }
   }
   std::stable_sort(cands.begin(), cands.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
@@ -1279,9 +1308,6 @@ Motion TakeBuilder::run(TakeInfo* info_out) {
         target.p += avoid[s];
       }
       const ArmSolve a = solve_arm(R_, h, f, target, arm_state[s], dt_);
-      if (std::getenv("IMOS_ARM_DEBUG") && s == 0 && fi % 10 == 0)
-        std::fprintf(stderr, "f%d sw %.2f pref %.2f wpref %.2f |sh| %.0f lean %.2f twist %.2f\n", fi, arm_state[s].swivel, target.pref_swivel, target.w_pref,
-                     Eigen::AngleAxisd(a.shoulder).angle() * 57.3, lean_f, twist_f);
       forearm_prev[s] = a.forearm;
       forearm_seen[s] = true;
       if (holding[s] || (p.active && p.planned && t >= p.grasp_t && t <= p.release_t))

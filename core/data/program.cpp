@@ -165,7 +165,9 @@ Program lift(Builder& b) {
 Program drink(Builder& b) {
   b.lift_off();
   const ObjectInfo& o = b.obj();
-  const double tilt_max = o.name == "waterbottle" ? 1.25 : o.name == "wineglass" ? 0.95 : o.name == "bowl" ? 0.55 : 0.8;
+  // First sips: the rim to the lips, tilted 25-45 degrees (a bottle more); a deeper tilt only
+  // comes from raising the elbow sideways, which the solver then overdoes.
+  const double tilt_max = o.name == "waterbottle" ? 0.95 : o.name == "wineglass" ? 0.75 : o.name == "bowl" ? 0.45 : 0.6;
   const int sips = b.reps(1, 2);
   for (int i = 0; i < sips; ++i) {
     if (i > 0) {
@@ -604,7 +606,7 @@ Program call(Builder& b) {
   k.fingers = Vec3(0, b.u(0.6, 0.9), -0.6);
   const double t0 = b.now();
   b.head(t0 - 0.4, Look::kPosture, Vec3(b.u(0.0, 0.1), 0, b.u(0.05, 0.15)));
-  b.hold(b.dur(b.u(1.8, 3.0)));
+  b.hold(b.dur(b.u(1.3, 2.4)));
   b.head(t0 + 0.8, Look::kPosture, Vec3(b.u(0.05, 0.15), b.u(-0.1, 0.1), b.u(0.05, 0.15)));
   b.head(b.now(), Look::kPosture, Vec3(0.05, 0, 0.1));
   b.head(b.now() + 0.4, Look::kObject);

@@ -155,7 +155,8 @@ DatasetReport build_dataset(const body::BodyModel& model, const DatasetOptions& 
   rep.total = static_cast<int>(takes.size());
   rep.threads = math::num_threads();
   std::map<std::string, std::vector<Window>> windows;
-  std::vector<double> drift, pen, skate, miny, lim;
+  // Figures over the written sequences (the dataset) and over every generated take.
+  std::vector<double> drift, pen, skate, miny, lim, drift_all, pen_all, skate_all, miny_all, lim_all;
   for (size_t i = 0; i < takes.size(); ++i) {
     const TakeSpec& s = takes[i];
     Outcome& o = outcomes[i];
@@ -163,11 +164,18 @@ DatasetReport build_dataset(const body::BodyModel& model, const DatasetOptions& 
     rep.check_seconds += o.check_s;
     rep.write_seconds += o.write_s;
     if (o.checked) {
-      drift.push_back(o.check.drift_m * 1000);
-      pen.push_back(o.check.penetration_m * 1000);
-      skate.push_back(o.check.skating_m * 1000);
-      miny.push_back(-o.check.min_vertex_y * 1000);  // stats of the depth below the floor (negative = above)
-      lim.push_back(o.check.limit_excess_rad * 180 / M_PI);
+      drift_all.push_back(o.check.drift_m * 1000);
+      pen_all.push_back(o.check.penetration_m * 1000);
+      skate_all.push_back(o.check.skating_m * 1000);
+      miny_all.push_back(-o.check.min_vertex_y * 1000);  // depth below the floor (negative = above)
+      lim_all.push_back(o.check.limit_excess_rad * 180 / M_PI);
+      if (o.ok) {
+        drift.push_back(drift_all.back());
+        pen.push_back(pen_all.back());
+        skate.push_back(skate_all.back());
+        miny.push_back(miny_all.back());
+        lim.push_back(lim_all.back());
+      }
     }
     if (!o.ok) {
       rep.rejected.push_back({sequence_name(s), o.reasons});
@@ -188,6 +196,11 @@ DatasetReport build_dataset(const body::BodyModel& model, const DatasetOptions& 
   rep.consistency["skating_mm"] = stats_of(skate);
   rep.consistency["floor_depth_mm"] = stats_of(miny);
   rep.consistency["limit_excess_deg"] = stats_of(lim);
+  rep.consistency_generated["drift_mm"] = stats_of(drift_all);
+  rep.consistency_generated["penetration_mm"] = stats_of(pen_all);
+  rep.consistency_generated["skating_mm"] = stats_of(skate_all);
+  rep.consistency_generated["floor_depth_mm"] = stats_of(miny_all);
+  rep.consistency_generated["limit_excess_deg"] = stats_of(lim_all);
   if (opt.write_windows) {
     for (const char* split : {"train", "val", "test"}) {
       auto& w = windows[split];
@@ -235,6 +248,9 @@ std::string manifest_json(const DatasetReport& r, const DatasetOptions& o) {
   nlohmann::ordered_json c;
   for (const auto& [k, v] : r.consistency) c[k] = {{"max", v.max}, {"p99", v.p99}, {"mean", v.mean}};
   j["consistency"] = c;
+  nlohmann::ordered_json cg;
+  for (const auto& [k, v] : r.consistency_generated) cg[k] = {{"max", v.max}, {"p99", v.p99}, {"mean", v.mean}};
+  j["consistency_generated"] = cg;
   j["limits"] = {{"drift_mm", o.limits.drift_m * 1000},
                  {"penetration_mm", o.limits.penetration_m * 1000},
                  {"skating_mm", o.limits.skating_m * 1000},

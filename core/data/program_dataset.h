@@ -53,7 +53,10 @@ struct DatasetReport {
   };
   std::vector<Rejected> rejected;          ///< failed a consistency check: not written
   std::vector<Rejected> windowless;        ///< written, but gave no training window
-  std::map<std::string, FigureStats> consistency;  ///< drift_mm, penetration_mm, skating_mm, min_vertex_y_mm, limit_excess_deg
+  /// Over the written sequences: drift_mm, penetration_mm, skating_mm, floor_depth_mm (depth of
+  /// the lowest vertex below the floor; negative = above), limit_excess_deg.
+  std::map<std::string, FigureStats> consistency;
+  std::map<std::string, FigureStats> consistency_generated;  ///< the same over every generated take
   double seconds = 0;                      ///< wall time of the build
   double generate_seconds = 0, check_seconds = 0, write_seconds = 0;  ///< summed over threads
   uint64_t bytes = 0;                      ///< size of everything written

@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <limits>
 
 #include "objects/object_mesh.h"
@@ -258,13 +256,6 @@ HandGrasp plan_grasp(const BodyRig& rig, body::Side side, const ObjectGeometry& 
       (clear_at(mid) ? hi : lo) = mid;
     }
     wrist -= n * hi;
-    if (std::getenv("IMOS_GRASP_DEBUG")) {
-      int w = -1;
-      hp.set_wrist(R, wrist + n * hi);
-      const double d = min_distance(hp, dist, all, -1e9, nullptr, &w);
-      std::fprintf(stderr, "push-out %.1f mm; deepest %.1f mm at vertex %d (dominant joint %d)\n", hi * 1000, d * 1000,
-                   hand.verts.ids[w], hand.dominant[w]);
-    }
   }
   hp.set_wrist(R, wrist);
   g.open = open;
