@@ -22,6 +22,10 @@ find_library(OPENMESH_CORE OpenMeshCore REQUIRED)
 find_library(OPENMESH_TOOLS OpenMeshTools REQUIRED)
 target_link_libraries(imos_core PRIVATE ${OPENMESH_CORE} ${OPENMESH_TOOLS})
 target_compile_definitions(imos_core PRIVATE _USE_MATH_DEFINES)
+# Debian's libtinygltf-dev: tiny_gltf.h plus libtinygltf.so (the implementation, built with
+# nlohmann-json and stb); io/gltf_export.cpp includes the header only.
+find_package(TinyGLTF CONFIG REQUIRED)
+target_link_libraries(imos_core PRIVATE TinyGLTF::TinyGLTF)
 
 if(IMOS_WITH_TORCH)
   set(learn_sources)

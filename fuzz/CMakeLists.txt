@@ -30,3 +30,6 @@ target_include_directories(npz_fuzz PRIVATE ${IMOS_CORE_DIR})
 target_link_libraries(npz_fuzz PRIVATE PkgConfig::LIBZIP)
 target_compile_options(npz_fuzz PRIVATE ${fuzz_flags})
 target_link_options(npz_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+
+# The restricted unpickler of the GRAB importer (fuzz/pickle/CMakeLists.txt; also standalone).
+add_subdirectory(pickle)

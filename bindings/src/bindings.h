@@ -12,6 +12,7 @@ void bind_body(pybind11::module_& m);
 void bind_objects(pybind11::module_& m);
 void bind_data(pybind11::module_& m);
 void bind_text(pybind11::module_& m);
+void bind_synth(pybind11::module_& m);
 
 }  // namespace imos::py_bindings
 

@@ -1,4 +1,5 @@
-// Bindings of core/io: meshes (read, write, decimate, Hausdorff distance).
+// Bindings of core/io: meshes (read, write, decimate, Hausdorff distance) and the glTF export
+// (bindings/imos/gltf.py wraps it as imos.export_gltf).
 // Arrays cross as row-major Eigen matrices: V (#V,3) float32, F (#F,3) int32.
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
@@ -7,7 +8,10 @@
 #include <utility>
 
 #include "bindings.h"
+#include "body/body_model.h"
+#include "io/gltf_export.h"
 #include "io/mesh.h"
+#include "io/motion.h"
 
 namespace py = pybind11;
 
@@ -83,6 +87,41 @@ void bind_io(py::module_& m) {
       },
       py::arg("V1"), py::arg("F1"), py::arg("V2"), py::arg("F2"),
       "Symmetric vertex-to-surface Hausdorff distance between two meshes (in their unit).");
+  m.def(
+      "export_gltf",
+      [](const std::string& path, const body::BodyModel& body, const RowMatrixXf& poses,
+         const RowMatrixX3f& transl, const Eigen::VectorXf& betas, float fps, const std::string& intent,
+         const std::string& object_name, const RowMatrixX9f& object_rotation,
+         const RowMatrixX3f& object_translation, int64_t seed, std::optional<Verts> object_V,
+         std::optional<Faces> object_F) {
+        Motion mo;
+        mo.poses = poses;
+        mo.transl = transl;
+        mo.betas = betas;
+        mo.fps = fps;
+        mo.intent = intent;
+        mo.object_name = object_name;
+        mo.object_rotation = object_rotation;
+        mo.object_translation = object_translation;
+        mo.contact.setZero(poses.rows(), 2);  // not exported
+        mo.seed = seed;
+        io::TriMesh obj;
+        io::GltfExportOptions opt;
+        if (object_V && object_F) {
+          obj = make_mesh(*object_V, *object_F);
+          opt.object_mesh = &obj;
+        }
+        py::gil_scoped_release release;
+        io::export_gltf(mo, body, path, opt);
+      },
+      py::arg("path"), py::arg("body"), py::arg("poses"), py::arg("transl"), py::arg("betas"),
+      py::arg("fps"), py::arg("intent"), py::arg("object_name"), py::arg("object_rotation"),
+      py::arg("object_translation"), py::arg("seed"), py::arg("object_V") = py::none(),
+      py::arg("object_F") = py::none(),
+      "Write a binary glTF (.glb) of a motion on `body` (see imos.export_gltf): poses (F,165),\n"
+      "transl (F,3), betas (10,), object_rotation (F,9) row-major, object_translation (F,3),\n"
+      "float32; object_V (#V,3) float32 / object_F (#F,3) int32 for the object node (or None).\n"
+      "Raises imos.IoError naming the file and the key.");
 }
 
 }  // namespace imos::py_bindings

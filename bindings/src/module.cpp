@@ -18,4 +18,5 @@ PYBIND11_MODULE(_core, m) {
   imos::py_bindings::bind_objects(m);
   imos::py_bindings::bind_data(m);
   imos::py_bindings::bind_text(m);
+  imos::py_bindings::bind_synth(m);
 }

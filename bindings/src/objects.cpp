@@ -69,6 +69,17 @@ void bind_objects(py::module_& m) {
       "The object's mesh as (V, F): V (#V,3) float32 metres in the object frame (bottom centre\n"
       "at the origin, y up, handle towards +x), F (#F,3) int32 counter-clockwise. vertices > 0\n"
       "gives the quadric decimation to at most that many vertices (IMoS uses 300).");
+  m.def(
+      "object_mesh_for_export",
+      [](const std::string& name) {
+        io::TriMesh mesh;
+        {
+          py::gil_scoped_release release;
+          mesh = objects::object_mesh_for_export(name);
+        }
+        return std::make_pair(std::move(mesh.V), std::move(mesh.F));
+      },
+      py::arg("name"), "(V, F) as object_mesh(), decimated to 20,000 vertices when larger (for glTF files).");
   m.def("user_objects_dir", &objects::user_objects_dir,
         "Where `add_object` stores artists' props ($IMOS_USER_OBJECTS, else ~/.local/share/imos/objects).");
   m.def(

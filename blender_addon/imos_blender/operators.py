@@ -167,7 +167,7 @@ class IMOS_OT_synthesize(bpy.types.Operator):
     seed: IntProperty(name="Seed", default=0, min=0)
     samples: IntProperty(name="Samples", default=1, min=1, max=16)
     fps: FloatProperty(name="FPS", default=30.0, min=1.0, max=240.0)
-    seconds: FloatProperty(name="Seconds", default=3.0, min=0.1, max=60.0)
+    seconds: FloatProperty(name="Seconds", default=0.0, min=0.0, max=60.0)
     frame_start: IntProperty(name="Start Frame", default=0)
     betas: FloatVectorProperty(name="Betas", size=10, default=(0.0,) * 10, min=-10.0, max=10.0)
     body_path: StringProperty(name="Body Model", subtype='FILE_PATH', default="")

@@ -97,8 +97,8 @@ class IMOS_PG_settings(bpy.types.PropertyGroup):
     fps: FloatProperty(name="FPS", default=30.0, min=1.0, max=240.0,
                        description="Frames per second of the generated clip; the scene's "
                                    "frame rate is set to it")
-    seconds: FloatProperty(name="Seconds", default=3.0, min=0.1, max=60.0, unit='TIME_ABSOLUTE',
-                           description="Length of the generated clip")
+    seconds: FloatProperty(name="Seconds", default=0.0, min=0.0, max=60.0, unit='TIME_ABSOLUTE',
+                           description="Length of the generated clip (0: the model's own tempo, 3-6 s)")
     frame_start: IntProperty(name="Start Frame", default=0,
                              description="Frame of the first key (0 keeps glTF times at t = 0)")
     betas: FloatVectorProperty(name="Betas", size=10, default=(0.0,) * 10, soft_min=-3.0,

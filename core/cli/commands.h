@@ -19,6 +19,7 @@ int run_dataset_make(const Argv& argv);         ///< (dataset_make.cpp)
 int run_dataset_import_grab(const Argv& argv);  ///< (dataset_grab.cpp)
 int run_dataset_import_bvh(const Argv& argv);   ///< (dataset_bvh.cpp)
 int run_train(const Argv& argv);    ///< imos train ...  (train_command.cpp; needs imos_learn)
+int run_synthesize(const Argv& argv);  ///< imos synthesize ... (synthesize_command.cpp; needs imos_learn)
 
 }  // namespace imos::cli
 

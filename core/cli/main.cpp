@@ -25,6 +25,8 @@ const char* kUsage =
     "  dataset make --out DIR    write the procedural default dataset\n"
     "  dataset import-grab ROOT --out DIR\n"
     "  dataset import-bvh FILE --intent I --object O --out FILE.npz\n"
+    "  synthesize --intent I --object O --out FILE.glb|FILE.npz\n"
+    "            [--seed N --samples K --fps F --seconds S --betas b0,...,b9 --model FILE --body FILE]\n"
     "  train --data DIR --out FILE [--epochs N --preset compact|paper ...]\n"
     "  body info [--body FILE]   load and validate an SMPL-X-format body file, print a summary\n"
     "  bench [benchmark flags]   run the benchmarks (ms per frame, throughput)\n"
@@ -60,6 +62,7 @@ int main(int argc, char** argv) {
     if (command == "dataset") return imos::cli::run_dataset(rest);
 #ifdef IMOS_HAVE_LEARN
     if (command == "train") return imos::cli::run_train(rest);
+    if (command == "synthesize") return imos::cli::run_synthesize(rest);
 #endif
     if (command == "bench") return imos::cli::run_bench(rest, self_path(argv[0]));
     throw imos::cli::UsageError("unknown command '" + command + "' (see imos --help)");

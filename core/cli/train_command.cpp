@@ -1,5 +1,7 @@
 // imos train --data DIR --out FILE [options]: trains the generator on a dataset's windows.
 #ifdef IMOS_HAVE_LEARN  // built with the learning stages (IMOS_WITH_TORCH)
+#include <sys/resource.h>
+
 #include <cstdio>
 
 #include "cli/args.h"
@@ -43,6 +45,9 @@ int run_train(const Argv& argv) {
                 r.samples_per_second, r.parameters);
     std::printf("final train loss %.4f, val loss %.4f, val MPJPE %.1f mm\n", r.final_train_loss, r.final_val_loss,
                 r.final_val_mpjpe_mm);
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    std::printf("peak memory %.0f MB\n", ru.ru_maxrss / 1024.0);
     std::printf("model %s\nlog   %s\n", r.model_path.c_str(), r.log_path.c_str());
   }
   return 0;

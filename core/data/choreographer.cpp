@@ -486,12 +486,23 @@ class TakeBuilder {
   std::array<FingerPose, 2> relaxed_;
 };
 
+// The subject's profile, with the take's own shape when it brings one.
+SubjectProfile profile_for(const TakeSpec& spec) {
+  SubjectProfile p = subject_profile(spec.subject);
+  if (spec.betas.size() == 0) return p;
+  if (spec.betas.size() != kNumBetas || !spec.betas.allFinite())
+    throw std::invalid_argument("betas: expected " + std::to_string(kNumBetas) + " finite values, got " +
+                                std::to_string(spec.betas.size()));
+  p.betas = spec.betas;
+  return p;
+}
+
 TakeBuilder::TakeBuilder(const Choreographer& ch, const TakeSpec& spec)
     : ch_(ch),
       spec_(spec),
-      prof_(subject_profile(spec.subject)),
+      prof_(profile_for(spec)),
       info_(objects::find_object(spec.object)),
-      R_(ch.rig(spec.subject)),
+      R_(spec.betas.size() ? ch.rig_for_betas(prof_.betas) : ch.rig(spec.subject)),
       geo_(ch.object(spec.object)),
       seed_(take_seed(spec)),
       rng_(seed_),
@@ -1411,6 +1422,15 @@ uint64_t take_seed(const TakeSpec& s) {
 
 Choreographer::Choreographer(const body::BodyModel& model, const ChoreographerOptions& options)
     : model_(&model), options_(options) {}
+
+const BodyRig& Choreographer::rig_for_betas(const Eigen::VectorXf& betas) const {
+  std::string key = "betas:";
+  for (Eigen::Index i = 0; i < betas.size(); ++i) key += std::to_string(betas(i)) + ",";
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto& slot = rigs_[key];
+  if (!slot) slot = std::make_unique<BodyRig>(make_body_rig(*model_, betas));
+  return *slot;
+}
 
 const BodyRig& Choreographer::rig(const std::string& subject) const {
   const SubjectProfile p = subject_profile(subject);

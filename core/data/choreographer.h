@@ -70,6 +70,9 @@ struct TakeSpec {
   std::string subject, object, intent;
   int take = 1;          ///< 1-based take number
   uint64_t seed = 0;     ///< the dataset seed; the take's own seed is derived (take_seed)
+  /// (10) a body shape to perform the take with instead of the subject's own (synthesis seeds
+  /// its initial state with the user's betas); empty: the subject's. Style stays the subject's.
+  Eigen::VectorXf betas;
 };
 /// "{subject}_{object}_{intent}_{take}", the sequence file stem.
 std::string sequence_name(const TakeSpec& spec);
@@ -100,6 +103,8 @@ class Choreographer {
   Motion make(const TakeSpec& spec, TakeInfo* info = nullptr) const;
 
   const BodyRig& rig(const std::string& subject) const;
+  /// The rig of an arbitrary shape (cached by value; synthesis with the user's betas).
+  const BodyRig& rig_for_betas(const Eigen::VectorXf& betas) const;
   std::shared_ptr<const ObjectGeometry> object(const std::string& name) const;
   const ChoreographerOptions& options() const { return options_; }
   const body::BodyModel& model() const { return *model_; }
@@ -108,7 +113,7 @@ class Choreographer {
   const body::BodyModel* model_;
   ChoreographerOptions options_;
   mutable std::mutex mutex_;
-  mutable std::map<std::string, std::unique_ptr<BodyRig>> rigs_;
+  mutable std::map<std::string, std::unique_ptr<BodyRig>> rigs_;  // by subject id, or "betas:<values>"
   mutable std::map<std::string, std::shared_ptr<const ObjectGeometry>> objects_;
 };
 

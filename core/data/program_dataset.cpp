@@ -74,7 +74,11 @@ std::vector<TakeSpec> dataset_takes(const DatasetOptions& o) {
     for (const auto& ob : objs)
       for (const auto& in : intents) {
         if (!objects::supports(ob, in)) continue;
-        for (int k = 1; k <= o.takes; ++k) out.push_back({s, ob, in, k, o.seed});
+        for (int k = 1; k <= o.takes; ++k) {
+          TakeSpec t;
+          t.subject = s, t.object = ob, t.intent = in, t.take = k, t.seed = o.seed;
+          out.push_back(t);
+        }
       }
   if (out.empty()) throw std::invalid_argument("no selected object supports the selected intents");
   return out;

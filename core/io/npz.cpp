@@ -16,6 +16,7 @@
 #include <type_traits>
 #include <utility>
 
+#include "io/atomic_file.h"
 #include "io/detail/npy_header.h"
 
 #if !defined(__BYTE_ORDER__) || __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
@@ -472,44 +473,6 @@ std::vector<uint8_t> build_zip(
 
 std::string errno_text(int e) { return std::strerror(e); }
 
-// Writes `bytes` to a temporary file beside `path` and renames it over `path`.
-void write_atomically(const std::string& path, const std::vector<uint8_t>& bytes) {
-  static std::atomic<unsigned> counter{0};
-  std::string tmp;
-  int fd = -1;
-  for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
-    tmp = path + ".tmp" + std::to_string(::getpid()) + "." + std::to_string(counter++);
-    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-    if (fd < 0 && errno != EEXIST) break;
-  }
-  if (fd < 0) {
-    throw IoError(path + ": cannot create temporary file '" + tmp + "' (" + errno_text(errno) +
-                  ")");
-  }
-  auto fail = [&](const std::string& what, int e) {
-    if (fd >= 0) ::close(fd);
-    ::unlink(tmp.c_str());
-    throw IoError(path + ": " + what + " (" + errno_text(e) + ")");
-  };
-  // Keep the permissions of a file we replace.
-  struct stat old;
-  if (::stat(path.c_str(), &old) == 0 && S_ISREG(old.st_mode)) ::fchmod(fd, old.st_mode & 07777);
-  size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t r = ::write(fd, bytes.data() + done, bytes.size() - done);
-    if (r < 0) {
-      if (errno == EINTR) continue;
-      fail("cannot write temporary file '" + tmp + "'", errno);
-    }
-    done += static_cast<size_t>(r);
-  }
-  if (::fsync(fd) != 0) fail("cannot write temporary file '" + tmp + "'", errno);
-  const int rc = ::close(fd);
-  fd = -1;
-  if (rc != 0) fail("cannot write temporary file '" + tmp + "'", errno);
-  if (::rename(tmp.c_str(), path.c_str()) != 0) fail("cannot replace file", errno);
-}
-
 std::string file_label(const std::string& path) { return path.empty() ? "<unsaved npz>" : path; }
 
 bool shape_matches(const std::vector<int64_t>& got, const std::vector<int64_t>& want) {
@@ -772,7 +735,10 @@ void Npz::save(const std::string& path, bool compress) const {
   for (const auto& [key, a] : arrays_) {
     members.emplace_back(key + ".npy", serialize_npy_checked(a, key_where(path, key)));
   }
-  write_atomically(path, build_zip(members, compress, path));
+  {
+    const std::vector<uint8_t> zip = build_zip(members, compress, path);
+    write_file_atomically(path, zip.data(), zip.size());
+  }
 }
 
 const NpyArray& Npz::at(const std::string& key) const {

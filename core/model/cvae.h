@@ -36,7 +36,7 @@ struct ArmCvaeImpl : torch::nn::Module {
                        const torch::Tensor& o_past);
 
   ModelConfig cfg;
-  torch::nn::BatchNorm1d cond_bn{nullptr}, post_bn{nullptr}, prior_bn{nullptr}, dec_bn{nullptr};
+  torch::nn::LayerNorm cond_norm{nullptr}, post_norm{nullptr}, prior_norm{nullptr}, dec_norm{nullptr};
   ResBlock cond_rb{nullptr}, post_rb1{nullptr}, post_rb2{nullptr}, prior_rb1{nullptr}, prior_rb2{nullptr},
       dec_rb1{nullptr}, dec_rb2{nullptr};
   torch::nn::Linear post_mu{nullptr}, post_lv{nullptr}, prior_mu{nullptr}, prior_lv{nullptr};
@@ -66,7 +66,7 @@ struct BodyCvaeImpl : torch::nn::Module {
 
   ModelConfig cfg;
   JointAttention attention{nullptr};
-  torch::nn::BatchNorm1d cond_bn{nullptr}, enc_bn{nullptr}, dec_bn{nullptr};
+  torch::nn::LayerNorm cond_norm{nullptr}, enc_norm{nullptr}, dec_norm{nullptr};
   ResBlock cond_rb{nullptr}, enc_rb1{nullptr}, enc_rb2{nullptr}, dec_rb1{nullptr}, dec_rb2{nullptr};
   torch::nn::Linear enc_mu{nullptr}, enc_lv{nullptr};
 };

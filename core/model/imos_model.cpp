@@ -27,6 +27,15 @@ void ImosModelImpl::conditions(const torch::Tensor& betas, const torch::Tensor& 
   in.body_cond = body->condition(betas, onehot, text);
 }
 
+namespace {
+// (B, 6n) -> the nearest valid 6D rotations (Gram-Schmidt). Fed back over 11 autoregressive
+// steps, unprojected residual outputs drift off the rotation manifold and grow without bound.
+torch::Tensor project_rot6d(const torch::Tensor& x) {
+  const int64_t B = x.size(0);
+  return rot6d_from_matrix(matrix_from_rot6d(x.reshape({B, -1, 6}))).reshape({B, -1});
+}
+}  // namespace
+
 StepOutput ImosModelImpl::step(const StepInput& in, bool posterior, bool teacher_arms, const torch::Tensor& eps_arm,
                                const torch::Tensor& eps_body) {
   StepOutput out;
@@ -50,9 +59,10 @@ StepOutput ImosModelImpl::step(const StepInput& in, bool posterior, bool teacher
   const torch::Tensor y = body->decode(g.sample(eps_body), xp);
   // Residual on the last past frame, as the arm module (the reference's body decoder outputs
   // absolute 6D; the residual trains much faster on a CPU budget: docs/model.md).
-  out.b_t = y.narrow(1, 0, kBodyDim) + in.b_past.select(1, kPast - 1);
-  out.v_t = y.narrow(1, kBodyDim, 3);
+  out.b_t = project_rot6d(y.narrow(1, 0, kBodyDim) + in.b_past.select(1, kPast - 1));
+  out.v_t = kMaxRootVelocity * torch::tanh(y.narrow(1, kBodyDim, 3) / (kVelocityScale * kMaxRootVelocity));
   if (cfg.whole_body) out.a_t = y.narrow(1, kBodyDim + 3, kArmDim) + in.a_past.select(1, kPast - 1);
+  if (out.a_t.defined()) out.a_t = project_rot6d(out.a_t);
   return out;
 }
 
@@ -146,7 +156,5 @@ ImosModel load_model(const std::string& path, const body::BodyModel& bm) {
   m->eval();
   return m;
 }
-
-std::string default_model_path() { return io::asset_path("models/imos_default.pt"); }
 
 }  // namespace imos::model

@@ -63,8 +63,6 @@ void save_model(ImosModel& m, const std::string& path);
 /// Reads a checkpoint written by save_model; the body model provides the FK rest joints.
 /// Throws IoError naming the file for a missing, corrupt or incompatible checkpoint.
 ImosModel load_model(const std::string& path, const body::BodyModel& body);
-/// The shipped default model, assets/models/imos_default.pt.
-std::string default_model_path();
 
 }  // namespace imos::model
 

@@ -6,17 +6,17 @@ namespace imos::model {
 
 ResBlockImpl::ResBlockImpl(int64_t fin, int64_t fout, int64_t hidden, bool final_nl_) : final_nl(final_nl_) {
   fc1 = register_module("fc1", torch::nn::Linear(fin, hidden));
-  bn1 = register_module("bn1", torch::nn::BatchNorm1d(hidden));
+  norm1 = register_module("norm1", torch::nn::LayerNorm(torch::nn::LayerNormOptions({hidden})));
   fc2 = register_module("fc2", torch::nn::Linear(hidden, fout));
-  bn2 = register_module("bn2", torch::nn::BatchNorm1d(fout));
+  norm2 = register_module("norm2", torch::nn::LayerNorm(torch::nn::LayerNormOptions({fout})));
   drop = register_module("drop", torch::nn::Dropout(0.1));
   if (fin != fout) skip = register_module("skip", torch::nn::Linear(fin, fout));
 }
 
 torch::Tensor ResBlockImpl::forward(const torch::Tensor& x) {
   const torch::Tensor s = skip ? torch::leaky_relu(skip->forward(x), 0.2) : x;
-  torch::Tensor h = drop->forward(torch::leaky_relu(bn1->forward(fc1->forward(x)), 0.2));
-  h = bn2->forward(fc2->forward(h));
+  torch::Tensor h = drop->forward(torch::leaky_relu(norm1->forward(fc1->forward(x)), 0.2));
+  h = norm2->forward(fc2->forward(h));
   torch::Tensor out = s + h;
   return final_nl ? torch::leaky_relu(out, 0.2) : out;
 }

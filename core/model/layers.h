@@ -15,7 +15,7 @@ struct ResBlockImpl : torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& x);
 
   torch::nn::Linear fc1{nullptr}, fc2{nullptr}, skip{nullptr};
-  torch::nn::BatchNorm1d bn1{nullptr}, bn2{nullptr};
+  torch::nn::LayerNorm norm1{nullptr}, norm2{nullptr};
   torch::nn::Dropout drop{nullptr};
   bool final_nl;
 };
@@ -38,8 +38,8 @@ struct JointAttentionImpl : torch::nn::Module {
 };
 TORCH_MODULE(JointAttention);
 
-/// Initialisation N(0, 0.02) for Linear weights and biases (§1.5). BatchNorm keeps libtorch's
-/// default (gamma 1, beta 0) rather than the reference's N(0, 0.02) (defect 16).
+/// Initialisation N(0, 0.02) for Linear weights and biases (§1.5). The normalisation layers keep
+/// gamma 1, beta 0 rather than the reference's N(0, 0.02) (defect 16).
 void init_weights(torch::nn::Module& m);
 
 // Differentiable rotation helpers. 6D = first two rows of R.

@@ -15,6 +15,14 @@ constexpr int kBodyJoints = 16; ///< joints 0..15
 constexpr int kArmDim = kArmJoints * 6;    ///< 36
 constexpr int kBodyDim = kBodyJoints * 6;  ///< 96
 constexpr int kObjDim = 9;      ///< object translation (3) + 6D orientation (6)
+/// The root velocity enters and leaves the body module in centimetres per key frame: in metres
+/// (~0.002) the network needs large weights to use it, and fed back over 11 steps such a gain
+/// makes the root run away.
+constexpr float kVelocityScale = 100.f;
+/// Bound of the root velocity output, metres per key frame (soft: v = b tanh(y / b)). The data's
+/// fastest root moves 0.034 m per key frame; without a bound, a rollout that leaves the data
+/// can feed a growing velocity back until it overflows.
+constexpr float kMaxRootVelocity = 0.1f;
 
 struct ModelConfig {
   std::string preset = "compact";

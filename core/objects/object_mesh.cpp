@@ -181,6 +181,11 @@ TriMesh object_mesh(const std::string& name) {
   return it->second;
 }
 
+TriMesh object_mesh_for_export(const std::string& name) {
+  TriMesh m = object_mesh(name);
+  return m.V.rows() > kMaxExportVertices ? object_mesh_decimated(name, kMaxExportVertices) : m;
+}
+
 TriMesh object_mesh_decimated(const std::string& name, int vertices) {
   if (vertices < 4) {
     throw std::invalid_argument("object_mesh_decimated: vertices must be >= 4, got " +

@@ -43,6 +43,12 @@ io::TriMesh object_mesh(const std::string& name);
 /// @throws std::invalid_argument for an unknown object or a target below 4
 io::TriMesh object_mesh_decimated(const std::string& name, int vertices = 300);
 
+/// Meshes above this many vertices are exported (glTF) decimated to it: the composed catalog
+/// objects have 27k-70k vertices, ~2.5 MB per file for no visible gain.
+constexpr int kMaxExportVertices = 20000;
+/// The mesh to put in an exported file: object_mesh(), decimated to kMaxExportVertices when larger.
+io::TriMesh object_mesh_for_export(const std::string& name);
+
 }  // namespace imos::objects
 
 #endif  // IMOS_OBJECTS_OBJECT_MESH_H_

@@ -18,6 +18,7 @@
 #include "model/model_config.h"
 #include "train/distributed.h"
 #include "train/intent_table.h"
+#include "train/loss_plot.h"
 #include "train/train_options.h"
 #include "train/window_set.h"
 
@@ -128,7 +129,7 @@ Losses Trainer::step_loss(const Batch& b, Rollout& r, int t, bool teacher, bool 
                               torch::l1_loss(out.a_t - a_prev, a_gt - b.arms.select(1, t - 1));
   const torch::Tensor l_body = torch::l1_loss(out.b_t, b_gt) +
                                torch::l1_loss(out.b_t - b_prev, b_gt - b.body.select(1, t - 1)) +
-                               torch::l1_loss(out.v_t, v_gt);
+                               torch::l1_loss(out.v_t, v_gt) * model::kVelocityScale;  // in cm, as the network sees it
   // Joint positions with the predicted body and root (arms from the data, as the reference).
   // The root at t-1: from the data, or the last seed frame plus the generated velocities.
   torch::Tensor transl_in = b.transl.select(1, teacher ? t - 1 : kPast - 1);
@@ -278,6 +279,7 @@ TrainReport Trainer::run() {
   rep.parameters = params;
   const bool tty = isatty(2);
   double samples = 0, train_seconds = 0;
+  std::vector<EpochPoint> curve;  // this run's epochs, for the loss-curve SVG
   for (int epoch = start_epoch; epoch < opt_.epochs; ++epoch) {
     const auto e0 = std::chrono::steady_clock::now();
     // The same permutation on every rank; each rank takes its slice of every batch.
@@ -351,6 +353,9 @@ TrainReport Trainer::run() {
       csv << epoch + 1 << "," << train_loss << "," << sarm / count << "," << sbody / count << "," << sjoint / count << ","
           << skl / count << "," << val_loss << "," << mpjpe << "," << lr << "," << es << "," << samples / train_seconds << "\n";
       csv.flush();
+      curve.push_back({epoch + 1, train_loss, val_loss, mpjpe, teacher_epoch});
+      write_loss_plot(opt_.out + ".svg", curve,
+                      "imos train: " + cfg.preset + ", " + std::to_string(train.size()) + " windows (shaded: teacher forcing)");
     }
     if (tty && !opt_.quiet && dp_.rank() == 0) std::fprintf(stderr, "\r");
     char line[256];

@@ -44,18 +44,18 @@ WindowSet load_windows(const std::string& path) {
   const int64_t N = w.rot6d.size(0), T = w.rot6d.size(1);
   const std::string nt = "(" + std::to_string(N) + "," + std::to_string(T);
   w.transl = floats(z, "transl", {N, T, 3}, nt + ",3)");
-  w.obj = torch::cat({floats(z, "obj_transl", {N, T, 3}, nt + ",3)"), floats(z, "obj_rot6d", {N, T, 6}, nt + ",6)")}, 2);
+  w.obj = torch::cat({floats(z, "object_transl", {N, T, 3}, nt + ",3)"), floats(z, "object_rot6d", {N, T, 6}, nt + ",6)")}, 2);
   w.joints = floats(z, "joints", {N, T, 55, 3}, nt + ",55,3)");
   w.betas = floats(z, "betas", {N, 10}, "(" + std::to_string(N) + ",10)");
-  w.intent = ints(z, "intent", N);
-  w.object = ints(z, "object", N);
-  w.intents = strings(z, "intent_names");
-  w.objects = strings(z, "object_names");
+  w.intent = ints(z, "intent_index", N);
+  w.object = ints(z, "object_index", N);
+  w.intents = strings(z, "intents");
+  w.objects = strings(z, "objects");
   if (N > 0) {
     if (w.intent.min().item<int64_t>() < 0 || w.intent.max().item<int64_t>() >= int64_t(w.intents.size()))
-      throw IoError(path + ": key 'intent': index out of range of 'intent_names'");
+      throw IoError(path + ": key 'intent_index': index out of range of 'intents'");
     if (w.object.min().item<int64_t>() < 0 || w.object.max().item<int64_t>() >= int64_t(w.objects.size()))
-      throw IoError(path + ": key 'object': index out of range of 'object_names'");
+      throw IoError(path + ": key 'object_index': index out of range of 'objects'");
   }
   return w;
 }

@@ -43,14 +43,14 @@ void write_windows(const std::string& path, int N, unsigned seed) {
   io::Npz z;
   z.set("rot6d", io::NpyArray::from_float32({N, T, 55, 6}, rot.data()));
   z.set("transl", io::NpyArray::from_float32({N, T, 3}, tr.data()));
-  z.set("obj_transl", io::NpyArray::from_float32({N, T, 3}, ot.data()));
-  z.set("obj_rot6d", io::NpyArray::from_float32({N, T, 6}, orot.data()));
+  z.set("object_transl", io::NpyArray::from_float32({N, T, 3}, ot.data()));
+  z.set("object_rot6d", io::NpyArray::from_float32({N, T, 6}, orot.data()));
   z.set("joints", io::NpyArray::from_float32({N, T, 55, 3}, j.data()));
   z.set("betas", io::NpyArray::from_float32({N, 10}, b.data()));
-  z.set("intent", io::NpyArray::from_int64({N}, intent.data()));
-  z.set("object", io::NpyArray::from_int64({N}, object.data()));
-  z.set("intent_names", io::NpyArray::from_strings({3}, {"drink", "pass", "lift"}));
-  z.set("object_names", io::NpyArray::from_strings({2}, {"cup", "mug"}));
+  z.set("intent_index", io::NpyArray::from_int64({N}, intent.data()));
+  z.set("object_index", io::NpyArray::from_int64({N}, object.data()));
+  z.set("intents", io::NpyArray::from_strings({3}, {"drink", "pass", "lift"}));
+  z.set("objects", io::NpyArray::from_strings({2}, {"cup", "mug"}));
   z.save(path);
 }
 

@@ -1,0 +1,305 @@
+#include "synth/synthesize.h"
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+#include "body/body_model.h"
+#include "data/choreographer.h"
+#include "data/windows.h"
+#include "io/assets.h"
+#include "io/motion_resample.h"
+#include "math/parallel_for.h"
+#include "math/rotation.h"
+#include "model/imos_model.h"
+#include "model/tensor_convert.h"
+#include "objects/catalog.h"
+
+namespace imos::synth {
+
+using model::kArmDim;
+using model::kBodyDim;
+using model::kPast;
+
+namespace {
+
+constexpr int kLeftWrist = 20, kRightWrist = 21;
+// Training subjects (IMoS's split: s2..s9) lend the initial state their style.
+const char* const kSeedSubjects[] = {"s2", "s3", "s4", "s5", "s6", "s7", "s8", "s9"};
+// The dataset seed of the default dataset: seed s with take 1 starts from a training take.
+constexpr uint64_t kDatasetSeed = 0;
+constexpr double kSeedFps = 30;
+
+using Mat3 = Eigen::Matrix3f;
+using Vec3 = Eigen::Vector3f;
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// Global transform of joint `j` for local rotations `R` (55), rest joints and root translation
+/// (body::forward's chain: the root sits at rest(0) + transl).
+void joint_transform(const std::array<int, kNumJoints>& parents, const RowMatrixX3f& rest,
+                     const std::array<Mat3, kNumJoints>& R, const Vec3& transl, int j, Mat3* G, Vec3* p) {
+  std::array<int, kNumJoints> chain{};
+  int n = 0;
+  for (int k = j; k >= 0; k = parents[k]) chain[n++] = k;
+  Mat3 g = Mat3::Identity();
+  Vec3 pos = transl;
+  for (int i = n - 1; i >= 0; --i) {
+    const int k = chain[i], par = parents[k];
+    const Vec3 offset = par < 0 ? Vec3(rest.row(k).transpose()) : Vec3((rest.row(k) - rest.row(par)).transpose());
+    pos = pos + g * offset;  // g is the parent's global rotation (identity above the root)
+    g = g * R[k];
+  }
+  *G = g;
+  *p = pos;
+}
+
+std::array<Mat3, kNumJoints> matrices_of(const float* rot6d_55) {
+  const Eigen::Map<const RowMatrixX6f> d(rot6d_55, kNumJoints, 6);
+  const RowMatrixX9f M = math::matrices_from_rot6d(d);
+  std::array<Mat3, kNumJoints> R;
+  for (int j = 0; j < kNumJoints; ++j) R[j] = Eigen::Map<const Eigen::Matrix<float, 3, 3, Eigen::RowMajor>>(M.row(j).data());
+  return R;
+}
+
+std::array<Mat3, kNumJoints> matrices_of_axis_angles(const float* aa_55) {
+  std::array<Mat3, kNumJoints> R;
+  for (int j = 0; j < kNumJoints; ++j) R[j] = math::matrix_from_axis_angle<float>(Vec3(aa_55[3 * j], aa_55[3 * j + 1], aa_55[3 * j + 2]));
+  return R;
+}
+
+/// One sample's initial state and what stays fixed while it is generated.
+struct SeedState {
+  data::Window window;
+  int wrist = kRightWrist;   // the holding hand's wrist joint
+  Mat3 obj_in_wrist_R;       // object pose in the wrist frame at the last seed frame
+  Vec3 obj_in_wrist_p;
+  RowMatrixX3f rest;         // (55,3) rest joints of the requested shape
+};
+
+std::string known_list(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
+  return s;
+}
+
+}  // namespace
+
+std::string default_model_path() { return io::asset_path("models/imos_default.pt"); }
+
+struct Synthesizer::Impl {
+  std::string model_path, body_path;
+  body::BodyModel body;
+  std::optional<model::ImosModel> net;
+  std::unique_ptr<data::Choreographer> choreographer;
+};
+
+Synthesizer::Synthesizer(const std::string& model_path, const std::string& body_path) : impl_(new Impl) {
+  impl_->model_path = model_path.empty() ? default_model_path() : model_path;
+  impl_->body_path = body_path.empty() ? body::default_body_path() : body_path;
+  impl_->body = body::load_body_model(impl_->body_path);
+  impl_->net.emplace(model::load_model(impl_->model_path, impl_->body));
+  (*impl_->net)->eval();
+  // The initial state only needs the first 4 key frames of a take: 30 fps keeps the key-frame
+  // spacing of the 120 fps training data within a frame and costs a quarter of the solves.
+  data::ChoreographerOptions co;
+  co.fps = kSeedFps;
+  impl_->choreographer = std::make_unique<data::Choreographer>(impl_->body, co);
+}
+
+Synthesizer::~Synthesizer() = default;
+
+const std::vector<std::string>& Synthesizer::intents() const { return (*impl_->net)->intents; }
+const std::vector<std::string>& Synthesizer::objects() const { return (*impl_->net)->objects; }
+const std::string& Synthesizer::model_path() const { return impl_->model_path; }
+const std::string& Synthesizer::body_path() const { return impl_->body_path; }
+
+std::vector<Motion> Synthesizer::run(const SynthRequest& rq, SynthTimings* timings) const {
+  model::ImosModel& net = *impl_->net;
+  // ---- Validate: one clear line per problem.
+  objects::intent_index(rq.intent);  // unknown intent: lists the known ones
+  objects::find_object(rq.object);   // unknown object: lists the known ones
+  if (!objects::supports(rq.object, rq.intent))
+    throw std::invalid_argument("object '" + rq.object + "' does not support intent '" + rq.intent +
+                                "' (it supports: " + known_list(objects::find_object(rq.object).intents) + ")");
+  const int intent_idx = net->index_of_intent(rq.intent), object_idx = net->index_of_object(rq.object);
+  if (intent_idx < 0)
+    throw std::invalid_argument(impl_->model_path + ": the model was not trained on intent '" + rq.intent + "'");
+  if (object_idx < 0)
+    throw std::invalid_argument(impl_->model_path + ": the model was not trained on object '" + rq.object + "'");
+  Eigen::VectorXf betas = rq.betas.size() ? rq.betas : Eigen::VectorXf::Zero(kNumBetas);
+  if (betas.size() != kNumBetas)
+    throw std::invalid_argument("betas: expected " + std::to_string(kNumBetas) + " values, got " + std::to_string(betas.size()));
+  if (!betas.allFinite()) throw std::invalid_argument("betas: not finite");
+  if (rq.samples < 1 || rq.samples > 256) throw std::invalid_argument("samples: expected 1..256, got " + std::to_string(rq.samples));
+  if (!(rq.fps >= 1 && rq.fps <= 1000)) throw std::invalid_argument("fps: expected 1..1000, got " + std::to_string(rq.fps));
+  if (!(rq.seconds >= 0 && rq.seconds <= 600))
+    throw std::invalid_argument("seconds: expected 0 (the data's tempo) or up to 600, got " + std::to_string(rq.seconds));
+
+  const int K = rq.samples;
+  const auto t0 = std::chrono::steady_clock::now();
+
+  // ---- 1. Initial states (one choreographer take per sample, in parallel).
+  std::vector<SeedState> seeds(K);
+  std::vector<std::string> errors(K);
+  const RowMatrixX3f rest = body::rest_joints(impl_->body, betas);
+  math::parallel_for(K, [&](int64_t b, int64_t e) {
+    for (int64_t k = b; k < e; ++k) {
+      try {
+        const int64_t s = rq.seed + k;
+        data::TakeSpec spec;
+        spec.subject = kSeedSubjects[((s % 8) + 8) % 8];
+        spec.object = rq.object;
+        spec.intent = rq.intent;
+        spec.take = static_cast<int>(std::abs(s / 8)) + 1;
+        spec.seed = kDatasetSeed;
+        spec.betas = betas;
+        const Motion take = impl_->choreographer->make(spec);
+        data::WindowResult wr = data::make_window(take, impl_->body, data::sequence_name(spec));
+        if (!wr.ok) throw std::runtime_error("the initial state take " + data::sequence_name(spec) + " gave no window: " + wr.reason);
+        SeedState& st = seeds[k];
+        st.window = std::move(wr.window);
+        st.rest = rest;
+        const auto c = st.window.contact.row(kPast - 1);
+        st.wrist = c(1) > 0.5f || c(0) < 0.5f ? kRightWrist : kLeftWrist;
+        const auto R = matrices_of(st.window.rot6d.row(kPast - 1).data());
+        Mat3 G;
+        Vec3 p;
+        joint_transform(impl_->body.parents, rest, R, st.window.transl.row(kPast - 1).transpose(), st.wrist, &G, &p);
+        const Mat3 Ro = math::matrix_from_rot6d<float>(st.window.object_rot6d.row(kPast - 1).transpose());
+        st.obj_in_wrist_R = G.transpose() * Ro;
+        st.obj_in_wrist_p = G.transpose() * (Vec3(st.window.object_transl.row(kPast - 1).transpose()) - p);
+      } catch (const std::exception& ex) {
+        errors[k] = ex.what();
+      }
+    }
+  });
+  for (const auto& e : errors)
+    if (!e.empty()) throw std::runtime_error(e);
+  const double t_seed = seconds_since(t0);
+
+  // ---- 2. Autoregression over key frames t = 4..14, batched over the K samples.
+  const auto t1 = std::chrono::steady_clock::now();
+  const int T = model::kWindow;
+  torch::NoGradGuard no_grad;
+  std::vector<std::vector<torch::Tensor>> arms(T), body(T), vel(T), obj(T);  // per frame (K, d)
+  std::vector<RowMatrixXf> rot(K, RowMatrixXf(T, 6 * kNumJoints));          // the generated 6D
+  std::vector<RowMatrixX3f> transl(K, RowMatrixX3f(T, 3));
+  std::vector<RowMatrixX9f> objR(K, RowMatrixX9f(T, 9));
+  std::vector<RowMatrixX3f> objp(K, RowMatrixX3f(T, 3));
+  torch::Tensor A(torch::zeros({K, T, kArmDim})), B(torch::zeros({K, T, kBodyDim})), V(torch::zeros({K, T, 3})),
+      O(torch::zeros({K, T, model::kObjDim}));
+  for (int k = 0; k < K; ++k) {
+    const data::Window& w = seeds[k].window;
+    for (int t = 0; t < kPast; ++t) {
+      rot[k].row(t) = w.rot6d.row(t);
+      transl[k].row(t) = w.transl.row(t);
+      const torch::Tensor r6 = model::to_tensor(RowMatrixXf(w.rot6d.row(t)), {kNumJoints, 6});
+      B[k][t] = r6.narrow(0, 0, 16).reshape({kBodyDim});
+      A[k][t] = r6.narrow(0, 16, 6).reshape({kArmDim});
+      if (t > 0) V[k][t] = model::to_tensor(Eigen::VectorXf((w.transl.row(t) - w.transl.row(t - 1)).transpose()));
+      for (int c = 0; c < 3; ++c) O[k][t][c] = w.object_transl(t, c);
+      for (int c = 0; c < 6; ++c) O[k][t][3 + c] = w.object_rot6d(t, c);
+      objR[k].row(t) = math::matrices_from_rot6d(RowMatrixX6f(w.object_rot6d.row(t))).row(0);
+      objp[k].row(t) = w.object_transl.row(t);
+    }
+  }
+  model::StepInput in;
+  {
+    torch::Tensor bt = torch::zeros({K, kNumBetas}), it = torch::full({K}, intent_idx, torch::kInt64),
+                  ot = torch::full({K}, object_idx, torch::kInt64);
+    for (int k = 0; k < K; ++k)
+      for (int c = 0; c < kNumBetas; ++c) bt[k][c] = betas(c);
+    net->conditions(bt, it, ot, in);
+  }
+  // Noise: one stream per sample (seed + k), so a sample does not depend on its batch.
+  std::vector<std::mt19937_64> rng;
+  for (int k = 0; k < K; ++k) rng.emplace_back(static_cast<uint64_t>(rq.seed + k) * 0x9E3779B97F4A7C15ull + 0x1205);
+  std::normal_distribution<float> normal(0.f, 1.f);
+  const int za = net->cfg.arm_latent, zb = net->cfg.body_latent;
+  for (int t = kPast; t < T; ++t) {
+    in.a_past = A.narrow(1, t - kPast, kPast);
+    in.b_past = B.narrow(1, t - kPast, kPast);
+    in.v_past = V.narrow(1, t - kPast, kPast);
+    in.o_past = O.narrow(1, t - kPast, kPast);
+    torch::Tensor ea = torch::empty({K, za}), eb = torch::empty({K, zb});
+    for (int k = 0; k < K; ++k) {
+      float* pa = ea[k].data_ptr<float>();
+      float* pb = eb[k].data_ptr<float>();
+      for (int i = 0; i < za; ++i) pa[i] = normal(rng[k]);
+      for (int i = 0; i < zb; ++i) pb[i] = normal(rng[k]);
+    }
+    const model::StepOutput out = net->step(in, /*posterior=*/false, /*teacher_arms=*/false, ea, eb);
+    A.select(1, t).copy_(out.a_t);
+    B.select(1, t).copy_(out.b_t);
+    V.select(1, t).copy_(out.v_t);
+    const RowMatrixXf a = model::to_matrix(out.a_t, K), b = model::to_matrix(out.b_t, K), v = model::to_matrix(out.v_t, K);
+    for (int k = 0; k < K; ++k) {
+      SeedState& st = seeds[k];
+      // 55 joints: body 0..15 and arms 16..21 generated; jaw, eyes, fingers keep the grasp.
+      rot[k].row(t) = rot[k].row(kPast - 1);
+      rot[k].block(t, 0, 1, kBodyDim) = b.row(k);
+      rot[k].block(t, kBodyDim, 1, kArmDim) = a.row(k);
+      transl[k].row(t) = transl[k].row(t - 1) + v.row(k);
+      Mat3 G;
+      Vec3 p;
+      joint_transform(impl_->body.parents, st.rest, matrices_of(rot[k].row(t).data()), transl[k].row(t).transpose(), st.wrist,
+                      &G, &p);
+      const Mat3 Ro = G * st.obj_in_wrist_R;
+      const Vec3 po = G * st.obj_in_wrist_p + p;
+      objR[k].row(t) = Eigen::Map<const Eigen::RowVectorXf>(Eigen::Matrix<float, 3, 3, Eigen::RowMajor>(Ro).data(), 9);
+      objp[k].row(t) = po.transpose();
+      const Eigen::Matrix<float, 6, 1> o6 = math::rot6d_from_matrix<float>(Ro);
+      for (int c = 0; c < 3; ++c) O[k][t][c] = po(c);
+      for (int c = 0; c < 6; ++c) O[k][t][3 + c] = o6(c);
+    }
+  }
+  const double t_model = seconds_since(t1);
+
+  // ---- 3. Motions: key frames in the world, resampled, the object re-attached.
+  const auto t2 = std::chrono::steady_clock::now();
+  std::vector<Motion> motions(K);
+  for (int k = 0; k < K; ++k) {
+    const SeedState& st = seeds[k];
+    const data::Window& w = st.window;
+    Motion key = Motion::zeros(T);
+    const Eigen::Map<const RowMatrixX6f> r6(rot[k].data(), static_cast<Eigen::Index>(T) * kNumJoints, 6);
+    const RowMatrixX3f aa = math::axis_angles_from_rot6d(r6);
+    key.poses = Eigen::Map<const RowMatrixXf>(aa.data(), T, 3 * kNumJoints);
+    key.transl = transl[k].rowwise() + w.origin.transpose();
+    key.object_rotation = objR[k];
+    key.object_translation = objp[k].rowwise() + w.origin.transpose();
+    for (int t = 0; t < T; ++t) key.contact.row(t) = w.contact.row(kPast - 1).cast<uint8_t>();
+    key.fps = w.fps;
+    key.betas = betas;
+    key.intent = rq.intent;
+    key.object_name = rq.object;
+    key.seed = rq.seed + k;
+    Motion m = resample_motion(key, rq.fps, rq.seconds);
+    // The object follows the resampled wrist exactly (interpolating it separately would let it
+    // slide in the hand between key frames).
+    for (int f = 0; f < m.num_frames(); ++f) {
+      Mat3 G;
+      Vec3 p;
+      joint_transform(impl_->body.parents, st.rest, matrices_of_axis_angles(m.poses.row(f).data()), m.transl.row(f).transpose(),
+                      st.wrist, &G, &p);
+      const Eigen::Matrix<float, 3, 3, Eigen::RowMajor> Ro = G * st.obj_in_wrist_R;
+      m.object_rotation.row(f) = Eigen::Map<const Eigen::RowVectorXf>(Ro.data(), 9);
+      m.object_translation.row(f) = (G * st.obj_in_wrist_p + p).transpose();
+    }
+    m.validate("synthesized motion");
+    motions[k] = std::move(m);
+  }
+  if (timings) {
+    timings->seed_state = t_seed;
+    timings->model = t_model;
+    timings->output = seconds_since(t2);
+  }
+  return motions;
+}
+
+}  // namespace imos::synth
