@@ -91,13 +91,19 @@ def build_scene(args):
     for child in arm_obj.children:
         child.color = (0.80, 0.66, 0.56, 1.0)
     bpy.context.scene.frame_set(bpy.context.scene.frame_start)
-    # Table top just under the object's lowest point at the first frame; floor at z = 0.
+    # A table top just under the object's lowest point at the first frame, reaching away from
+    # the subject (who faces -Y in Blender), on four legs; floor at z = 0.
     bpy.context.view_layer.update()
     corners = [prop.matrix_world @ Vector(c) for c in prop.bound_box]
     lo = min(c.z for c in corners)
     cx = sum(c.x for c in corners) / 8
     cy = sum(c.y for c in corners) / 8
-    _box("table", (cx - 0.3, cy - 0.05, 0.0), (cx + 0.3, cy + 0.35, lo), (0.45, 0.33, 0.22, 1.0))
+    x0, x1, y0, y1 = cx - 0.45, cx + 0.45, cy - 0.45, cy + 0.08
+    wood = (0.45, 0.33, 0.22, 1.0)
+    _box("table", (x0, y0, lo - 0.04), (x1, y1, lo), wood)
+    for x in (x0 + 0.03, x1 - 0.03):
+        for y in (y0 + 0.03, y1 - 0.03):
+            _box("table_leg", (x - 0.02, y - 0.02, 0.0), (x + 0.02, y + 0.02, lo - 0.04), wood)
     _box("floor", (-2.5, -2.5, -0.02), (2.5, 2.5, 0.0), (0.6, 0.6, 0.62, 1.0))
     return arm_obj, prop, action
 

@@ -36,20 +36,12 @@ def assert_valid(report):
     assert not bad, msgs
 
 
-def rodrigues(r):
-    t = np.linalg.norm(r)
-    if t < 1e-12:
-        return np.eye(3)
-    k = r / t
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + np.sin(t) * K + (1 - np.cos(t)) * K @ K
-
-
 def make_motion(frames=30, seed=0, object_name="cup", intent="drink"):
     rng = np.random.default_rng(seed)
     poses = rng.uniform(-0.4, 0.4, (frames, 55, 3)).astype(np.float32)
     transl = (np.cumsum(rng.normal(scale=0.01, size=(frames, 3)), 0) + [0.0, 0.9, 0.0]).astype(np.float32)
-    obj_R = np.stack([rodrigues(rng.uniform(-1, 1, 3)) for _ in range(frames)]).astype(np.float32)
+    obj_R = imos.rotation.matrices_from_axis_angles(rng.uniform(-1, 1, (frames, 3)).astype(np.float32))
+    obj_R = np.asarray(obj_R, np.float32).reshape(frames, 3, 3)
     obj_t = (rng.normal(scale=0.2, size=(frames, 3)) + [0.2, 1.0, 0.3]).astype(np.float32)
     return imos.Motion(poses=poses, transl=transl, betas=rng.normal(size=10).astype(np.float32), fps=30.0,
                        intent=intent, object_name=object_name, object_rotation=obj_R,

@@ -93,6 +93,13 @@ TEST_F(TrainerTest, TrainsLogsAndResumes) {
   int lines = 0;
   for (std::string l; std::getline(csv, l);) ++lines;
   EXPECT_EQ(lines, 3);  // header + 2 epochs
+  // The loss curve beside the model: two panels, one polyline per series, 2 points each.
+  std::ifstream svg(o.out + ".svg");
+  const std::string text((std::istreambuf_iterator<char>(svg)), {});
+  EXPECT_EQ(text.rfind("<svg", 0), 0u);
+  int polylines = 0;
+  for (size_t at = text.find("<polyline"); at != std::string::npos; at = text.find("<polyline", at + 1)) ++polylines;
+  EXPECT_EQ(polylines, 3);  // train loss, val loss, val MPJPE
   o.epochs = 3;
   o.resume = true;
   const TrainReport r2 = train(o);
