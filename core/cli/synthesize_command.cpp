@@ -19,6 +19,19 @@ namespace imos::cli {
 
 namespace {
 
+const char* kUsage =
+    "usage: imos synthesize --intent I --object O --out FILE.glb|FILE.npz\n"
+    "                       [--seed N] [--samples K] [--fps F] [--seconds S] [--betas b0,...,b9]\n"
+    "                       [--model FILE] [--body FILE] [--timings]\n"
+    "  --seed N       sampling seed (default 0); --samples K writes FILE_s<seed>.ext for seeds N..N+K-1\n"
+    "  --fps F        output frame rate (default 30)\n"
+    "  --seconds S    retime the motion to S seconds (default 0: the model's own tempo)\n"
+    "  --betas        the body shape, 10 comma-separated values (default zeros)\n"
+    "  --model FILE   a checkpoint of imos train (default assets/models/imos_default.pt)\n"
+    "  --body FILE    an SMPL-X-format body .npz (default assets/body/imos_neutral.npz)\n"
+    "  --timings      print where the time went and the peak memory\n"
+    "Intents and the objects that support them: imos intents, imos objects --intent I\n";
+
 Eigen::VectorXf parse_betas(const std::string& s) {
   std::vector<float> v;
   std::stringstream ss(s);
@@ -48,6 +61,11 @@ std::string output_path(const std::string& out, int samples, int64_t seed) {
 
 int run_synthesize(const Argv& argv) {
   const auto t0 = std::chrono::steady_clock::now();
+  for (const std::string& x : argv)
+    if (x == "--help" || x == "-h") {
+      std::printf("%s", kUsage);
+      return 0;
+    }
   const Args a(argv, {"intent", "object", "seed", "samples", "fps", "seconds", "betas", "model", "body", "out"}, {"timings"});
   synth::SynthRequest rq;
   rq.intent = a.require("intent");

@@ -10,7 +10,24 @@
 
 namespace imos::cli {
 
+namespace {
+const char* kUsage =
+    "usage: imos train --data DIR --out FILE.pt [options]\n"
+    "  --data DIR            windows_{train,val}.npz of imos dataset make (or import-grab)\n"
+    "  --preset P            compact (default) | paper;  --text glove (default) | onehot\n"
+    "  --epochs N (150)  --batch B (64)  --lr-arm (1e-3)  --lr-body (5e-4)  --teacher-fraction (0.2)\n"
+    "  --seed N  --threads T  --max-windows N  --no-attention  --whole-body  --body FILE\n"
+    "  --checkpoint-dir DIR (FILE.ckpt)  --resume  --quiet\n"
+    "  --world-size W --rank R --master host:port|file:PATH   data parallel over c10d (Gloo)\n"
+    "Writes FILE.pt, FILE.pt.csv (per-epoch losses) and FILE.pt.svg (the loss curve); docs/model.md.\n";
+}  // namespace
+
 int run_train(const Argv& argv) {
+  for (const std::string& x : argv)
+    if (x == "--help" || x == "-h") {
+      std::printf("%s", kUsage);
+      return 0;
+    }
   const Args a(argv,
                {"data", "out", "body", "preset", "text", "epochs", "batch", "micro-batches", "lr-arm", "lr-body",
                 "teacher-fraction", "seed", "threads", "checkpoint-dir", "max-windows", "world-size", "rank",
