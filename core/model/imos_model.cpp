@@ -3,7 +3,6 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "io/assets.h"
 #include "io/io_error.h"
 
 namespace imos::model {

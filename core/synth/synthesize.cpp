@@ -186,7 +186,6 @@ std::vector<Motion> Synthesizer::run(const SynthRequest& rq, SynthTimings* timin
   const auto t1 = std::chrono::steady_clock::now();
   const int T = model::kWindow;
   torch::NoGradGuard no_grad;
-  std::vector<std::vector<torch::Tensor>> arms(T), body(T), vel(T), obj(T);  // per frame (K, d)
   std::vector<RowMatrixXf> rot(K, RowMatrixXf(T, 6 * kNumJoints));          // the generated 6D
   std::vector<RowMatrixX3f> transl(K, RowMatrixX3f(T, 3));
   std::vector<RowMatrixX9f> objR(K, RowMatrixX9f(T, 9));
