@@ -8,6 +8,7 @@
 
 #include "body/body_model.h"
 #include "data/choreographer.h"
+#include "data/ik.h"
 #include "data/windows.h"
 #include "io/assets.h"
 #include "io/motion_resample.h"
@@ -39,36 +40,28 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-/// Global transform of joint `j` for local rotations `R` (55), rest joints and root translation
-/// (body::forward's chain: the root sits at rest(0) + transl).
+/// Global rotation and position of joint `j` for local rotations `R` (55), rest joints and root
+/// translation: data::forward_joints, the joint part of body::forward.
 void joint_transform(const std::array<int, kNumJoints>& parents, const RowMatrixX3f& rest,
-                     const std::array<Mat3, kNumJoints>& R, const Vec3& transl, int j, Mat3* G, Vec3* p) {
-  std::array<int, kNumJoints> chain{};
-  int n = 0;
-  for (int k = j; k >= 0; k = parents[k]) chain[n++] = k;
-  Mat3 g = Mat3::Identity();
-  Vec3 pos = transl;
-  for (int i = n - 1; i >= 0; --i) {
-    const int k = chain[i], par = parents[k];
-    const Vec3 offset = par < 0 ? Vec3(rest.row(k).transpose()) : Vec3((rest.row(k) - rest.row(par)).transpose());
-    pos = pos + g * offset;  // g is the parent's global rotation (identity above the root)
-    g = g * R[k];
-  }
-  *G = g;
-  *p = pos;
+                     const data::JointRotations& R, const Vec3& transl, int j, Mat3* G, Vec3* p) {
+  const data::JointFrame f = data::forward_joints(rest, parents, R, transl.cast<double>());
+  *G = f.R[j].cast<float>();
+  *p = f.p[j].cast<float>();
 }
 
-std::array<Mat3, kNumJoints> matrices_of(const float* rot6d_55) {
+data::JointRotations matrices_of(const float* rot6d_55) {
   const Eigen::Map<const RowMatrixX6f> d(rot6d_55, kNumJoints, 6);
   const RowMatrixX9f M = math::matrices_from_rot6d(d);
-  std::array<Mat3, kNumJoints> R;
-  for (int j = 0; j < kNumJoints; ++j) R[j] = Eigen::Map<const Eigen::Matrix<float, 3, 3, Eigen::RowMajor>>(M.row(j).data());
+  data::JointRotations R;
+  for (int j = 0; j < kNumJoints; ++j)
+    R[j] = Eigen::Map<const Eigen::Matrix<float, 3, 3, Eigen::RowMajor>>(M.row(j).data()).cast<double>();
   return R;
 }
 
-std::array<Mat3, kNumJoints> matrices_of_axis_angles(const float* aa_55) {
-  std::array<Mat3, kNumJoints> R;
-  for (int j = 0; j < kNumJoints; ++j) R[j] = math::matrix_from_axis_angle<float>(Vec3(aa_55[3 * j], aa_55[3 * j + 1], aa_55[3 * j + 2]));
+data::JointRotations matrices_of_axis_angles(const float* aa_55) {
+  data::JointRotations R;
+  for (int j = 0; j < kNumJoints; ++j)
+    R[j] = math::matrix_from_axis_angle<double>(Eigen::Vector3d(aa_55[3 * j], aa_55[3 * j + 1], aa_55[3 * j + 2]));
   return R;
 }
 
