@@ -367,7 +367,8 @@ TriMesh decimate(const TriMesh& mesh, int target_vertices, const DecimateOptions
   {
     // The mixed decimater does the first 80 % of the collapses by picking the best of a few
     // random candidates (no global heap, ~2x faster on marching-cubes meshes) and the rest
-    // through the exact priority queue, so the final, visible collapses stay greedy.
+    // through the exact priority queue, so the final, visible collapses stay greedy (all of them
+    // with options.exact: a fraction of 0 skips the random phase).
     OpenMesh::Decimater::MixedDecimaterT<OmMesh> dec(om);
     OpenMesh::Decimater::ModQuadricT<OmMesh>::Handle quadric;
     OpenMesh::Decimater::ModNormalFlippingT<OmMesh>::Handle flipping;
@@ -394,7 +395,7 @@ TriMesh decimate(const TriMesh& mesh, int target_vertices, const DecimateOptions
       // OpenMesh's random sampling draws from rand(): a fixed seed makes the result
       // reproducible (same input, same output), as the committed body asset requires.
       std::srand(kDecimateSeed);
-      dec.decimate_to(static_cast<size_t>(target_vertices) + isolated, 0.8f);
+      dec.decimate_to(static_cast<size_t>(target_vertices) + isolated, options.exact ? 0.f : 0.8f);
     }
   }
   return from_openmesh(om);

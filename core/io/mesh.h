@@ -67,12 +67,16 @@ struct DecimateOptions {
   Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor> edge_axis;
   /// A collapse may turn a face normal by at most this many degrees (no fold-overs).
   double max_normal_deviation_deg = 60.0;
+  /// Take every collapse from the exact priority queue instead of the first 80 % from random
+  /// candidates: slower, but keeps the corners and tips of small meshes (the 300-vertex object
+  /// meshes: cube corners, wing tips, where the random phase costs 3-6 mm of Hausdorff distance).
+  bool exact = false;
 };
 
 /// Simplify a closed or open manifold triangle mesh to `target_vertices` vertices by quadric
 /// error half-edge collapses (Garland and Heckbert 1997, OpenMesh's ModQuadric): the first 80 %
 /// of the collapses take the best of a few random candidates, the rest follow the exact
-/// priority queue (OpenMesh's MixedDecimater). OpenMesh's collapse test keeps the mesh
+/// priority queue (OpenMesh's MixedDecimater); with options.exact, all follow the queue. OpenMesh's collapse test keeps the mesh
 /// 2-manifold and its topology (a closed mesh stays closed, genus is kept). Unreferenced
 /// vertices are dropped and the arrays compacted.
 ///

@@ -11,7 +11,6 @@
 #include <utility>
 
 #include "objects/catalog.h"
-#include "objects/detail/decimate.h"
 #include "objects/detail/real_meshes.h"
 #include "objects/detail/recipes.h"
 #include "objects/detail/sdf.h"
@@ -146,12 +145,15 @@ std::string cache_path(const ObjectInfo& info, const std::string& what) {
 
 // Quadric decimation refuses collapses that turn a face by more than its normal-deviation
 // guard; on thin rims (bowl, wineglass) that can stall it above the target, so the guard is
-// relaxed step by step until the target is met. (detail::decimate_exact until io::decimate
-// offers the exact queue, see detail/decimate.h.)
+// relaxed step by step until the target is met. Every collapse comes from the exact queue: the
+// random phase of io::decimate's default rounds off cube corners and wing tips at 300 vertices.
 TriMesh decimate_to(const TriMesh& full, int vertices) {
   TriMesh m;
+  io::DecimateOptions options;
+  options.exact = true;
   for (double deviation : {60.0, 90.0, 150.0}) {
-    m = detail::decimate_exact(full, vertices, deviation);
+    options.max_normal_deviation_deg = deviation;
+    m = io::decimate(full, vertices, options);
     if (m.V.rows() <= vertices) break;
   }
   return m;
