@@ -8,7 +8,6 @@
 #include <filesystem>
 #include <sstream>
 
-#include "body/body_model.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "io/gltf_export.h"
@@ -93,12 +92,10 @@ int run_synthesize(const Argv& argv) {
     mesh = objects::object_mesh_for_export(rq.object);
     gopt.object_mesh = &mesh;
   }
-  body::BodyModel body;
-  if (ext == ".glb") body = body::load_body_model(s.body_path());
   for (const Motion& m : motions) {
     const std::string path = output_path(out, rq.samples, m.seed);
     if (ext == ".glb")
-      io::export_gltf(m, body, path, gopt);
+      io::export_gltf(m, s.body(), path, gopt);
     else
       save_motion(m, path);
     std::printf("%s  %s %s seed %lld  %d frames at %g fps (%.2f s)\n", path.c_str(), m.intent.c_str(), m.object_name.c_str(),

@@ -110,6 +110,7 @@ const std::vector<std::string>& Synthesizer::intents() const { return (*impl_->n
 const std::vector<std::string>& Synthesizer::objects() const { return (*impl_->net)->objects; }
 const std::string& Synthesizer::model_path() const { return impl_->model_path; }
 const std::string& Synthesizer::body_path() const { return impl_->body_path; }
+const body::BodyModel& Synthesizer::body() const { return impl_->body; }
 
 std::vector<Motion> Synthesizer::run(const SynthRequest& rq, SynthTimings* timings) const {
   model::ImosModel& net = *impl_->net;

@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "body/body_model.h"
 #include "io/motion.h"
 
 namespace imos::synth {
@@ -62,6 +63,7 @@ class Synthesizer {
   const std::vector<std::string>& objects() const;
   const std::string& model_path() const;
   const std::string& body_path() const;
+  const body::BodyModel& body() const;  ///< the loaded body (the glTF export skins it)
 
  private:
   struct Impl;
