@@ -2,11 +2,8 @@
 # assembled in build/python/imos so that PYTHONPATH=build/python works from the source root.
 file(GLOB binding_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 pybind11_add_module(_core ${binding_sources})
+# Torch-free, as the `imos` CLI: Blender imports it without starting libtorch.
 target_link_libraries(_core PRIVATE imos_core)
-if(TARGET imos_learn)
-  target_link_libraries(_core PRIVATE imos_learn)
-  target_compile_definitions(_core PRIVATE IMOS_HAVE_LEARN=1)
-endif()
 target_compile_definitions(_core PRIVATE IMOS_VERSION="${PROJECT_VERSION}")
 set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${IMOS_PYTHON_DIR}/imos)
 

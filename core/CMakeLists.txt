@@ -1,8 +1,8 @@
 # imos_core: the torch-free stages (Eigen and the standard library, plus libzip, OpenMesh and
 # tinygltf at the I/O boundary). imos_learn: the stages that use libtorch.
 # Each stage is a folder; every .cpp in it (outside detail/ tests) belongs to its library.
-set(IMOS_CORE_STAGES math io body objects data text fit)
-set(IMOS_LEARN_STAGES model train synth eval baselines)
+set(IMOS_CORE_STAGES math io body objects data text fit net synth)
+set(IMOS_LEARN_STAGES model train eval baselines)
 
 set(core_sources)
 foreach(stage ${IMOS_CORE_STAGES})
@@ -42,12 +42,15 @@ if(IMOS_WITH_TORCH)
   endif()
 endif()
 
+# The CLI: `imos` is torch-free (it starts in milliseconds); `imos train` execs imos-learn.
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(imos ${cli_sources})
 target_link_libraries(imos PRIVATE imos_core)
 target_compile_definitions(imos PRIVATE IMOS_VERSION_STRING="${PROJECT_VERSION}")
-if(TARGET imos_learn)
-  target_link_libraries(imos PRIVATE imos_learn)
-  target_compile_definitions(imos PRIVATE IMOS_HAVE_LEARN=1)
-endif()
 install(TARGETS imos RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(TARGET imos_learn)
+  file(GLOB learn_cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/learn/*.cpp)
+  add_executable(imos-learn ${learn_cli_sources} ${CMAKE_CURRENT_SOURCE_DIR}/cli/args.cpp)
+  target_link_libraries(imos-learn PRIVATE imos_learn)
+  install(TARGETS imos-learn RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

@@ -28,8 +28,6 @@ def _path_of(x) -> str:
 
 def synthesizer(model=None, body=None) -> "_core.Synthesizer":
     """The cached native synthesizer for a model file and a body (BodyModel or path; None: defaults)."""
-    if not _core.has_synthesis:
-        raise RuntimeError("synthesis is not available in this build (imos was built without libtorch)")
     key = (_path_of(model), _path_of(body))
     with _lock:
         s = _cache.get(key)
@@ -46,7 +44,7 @@ def synthesize(intent: str, object_name: str, seed: int = 0, fps: float = 30.0, 
         with ``samples`` is the motion of seed + k
     fps : output frame rate; seconds : > 0 retimes the motion to that duration (0: the data's tempo)
     betas : (10,) body shape (None: zeros); body : imos.BodyModel or path (None: the default body)
-    model : checkpoint path (None: assets/models/imos_default.pt)
+    model : model file path (None: assets/models/imos_default.npz)
     samples : None returns one imos.Motion; an int K returns a list of K motions
 
     Raises ValueError for an unknown intent or object, an object that does not support the

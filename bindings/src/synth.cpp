@@ -6,15 +6,12 @@
 
 #include "bindings.h"
 
-#ifdef IMOS_HAVE_LEARN
 #include "synth/synthesize.h"
-#endif
 
 namespace py = pybind11;
 
 namespace imos::py_bindings {
 
-#ifdef IMOS_HAVE_LEARN
 namespace {
 
 py::dict motion_dict(const Motion& m) {
@@ -34,11 +31,8 @@ py::dict motion_dict(const Motion& m) {
 }
 
 }  // namespace
-#endif
 
 void bind_synth(py::module_& m) {
-#ifdef IMOS_HAVE_LEARN
-  m.attr("has_synthesis") = true;
   m.def("default_model_path", &synth::default_model_path);
   py::class_<synth::Synthesizer>(m, "Synthesizer", "A loaded IMoS model and body (see imos.synthesize)")
       .def(py::init([](const std::string& model, const std::string& body) {
@@ -74,9 +68,6 @@ void bind_synth(py::module_& m) {
           py::arg("intent"), py::arg("object"), py::arg("seed") = 0, py::arg("samples") = 1, py::arg("fps") = 30.0,
           py::arg("seconds") = 0.0, py::arg("betas") = py::none(),
           "`samples` motions as dicts of arrays (imos.synthesize wraps them).");
-#else
-  m.attr("has_synthesis") = false;
-#endif
 }
 
 }  // namespace imos::py_bindings

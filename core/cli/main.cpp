@@ -60,11 +60,16 @@ int main(int argc, char** argv) {
     if (command == "intents") return imos::cli::run_intents(rest);
     if (command == "objects") return imos::cli::run_objects(rest);
     if (command == "dataset") return imos::cli::run_dataset(rest);
-#ifdef IMOS_HAVE_LEARN
-    if (command == "train") return imos::cli::run_train(rest);
     if (command == "synthesize") return imos::cli::run_synthesize(rest);
-#endif
-    if (command == "bench") return imos::cli::run_bench(rest, self_path(argv[0]));
+    if (command == "train") {
+      imos::cli::Argv learn{"train"};
+      learn.insert(learn.end(), rest.begin(), rest.end());
+      return imos::cli::exec_sibling(self_path(argv[0]), "imos-learn", learn,
+                                     "training needs the learning stages: configure with IMOS_WITH_TORCH=ON");
+    }
+    if (command == "bench") {
+      return imos::cli::exec_sibling(self_path(argv[0]), "imos_bench", rest, "build the imos_bench target");
+    }
     throw imos::cli::UsageError("unknown command '" + command + "' (see imos --help)");
   } catch (const imos::cli::UsageError& e) {
     std::fprintf(stderr, "imos: %s\n", e.what());

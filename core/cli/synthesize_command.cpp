@@ -1,6 +1,5 @@
 // imos synthesize --intent I --object O [--seed N] [--samples K] [--fps F] [--seconds S]
 //                 [--betas b0,...,b9] [--model FILE] [--body FILE] [--timings] --out FILE.glb|FILE.npz
-#ifdef IMOS_HAVE_LEARN  // built with the learning stages (IMOS_WITH_TORCH)
 #include <sys/resource.h>
 
 #include <chrono>
@@ -26,7 +25,7 @@ const char* kUsage =
     "  --fps F        output frame rate (default 30)\n"
     "  --seconds S    retime the motion to S seconds (default 0: the model's own tempo)\n"
     "  --betas        the body shape, 10 comma-separated values (default zeros)\n"
-    "  --model FILE   a checkpoint of imos train (default assets/models/imos_default.pt)\n"
+    "  --model FILE   a model file of imos train (default assets/models/imos_default.npz)\n"
     "  --body FILE    an SMPL-X-format body .npz (default assets/body/imos_neutral.npz)\n"
     "  --timings      print where the time went and the peak memory\n"
     "Intents and the objects that support them: imos intents, imos objects --intent I\n";
@@ -114,4 +113,3 @@ int run_synthesize(const Argv& argv) {
 }
 
 }  // namespace imos::cli
-#endif  // IMOS_HAVE_LEARN

@@ -747,6 +747,11 @@ const NpyArray& Npz::at(const std::string& key) const {
   return it->second;
 }
 
+NpyArray Npz::take(const std::string& key) {
+  at(key);
+  return std::move(arrays_[key]);
+}
+
 std::vector<std::string> Npz::keys() const {
   std::vector<std::string> k;
   k.reserve(arrays_.size());

@@ -80,6 +80,9 @@ class Npz {
   /// The array stored under `key`; throws IoError "<file>: missing key 'key'".
   const NpyArray& at(const std::string& key) const;
   void set(const std::string& key, NpyArray a) { arrays_[key] = std::move(a); }
+  /// Moves the array out (the key stays, empty); throws IoError like at(). For large arrays
+  /// that the caller keeps (model weights), to avoid a copy.
+  NpyArray take(const std::string& key);
   std::vector<std::string> keys() const;
   const std::string& path() const { return path_; }
 

@@ -8,9 +8,20 @@
 #include <torch/torch.h>
 
 #include "model/layers.h"
-#include "model/model_config.h"
+#include "net/model_config.h"
 
 namespace imos::model {
+
+// The sizes and constants are shared with the torch-free forward pass (net/network.h).
+using net::kArmDim;
+using net::kBodyDim;
+using net::kBodyJoints;
+using net::kMaxRootVelocity;
+using net::kObjDim;
+using net::kPast;
+using net::kVelocityScale;
+using net::kWindow;
+using net::ModelConfig;
 
 /// Gaussian head: mu and log-variance.
 struct Gaussian {

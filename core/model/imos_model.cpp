@@ -1,9 +1,8 @@
 #include "model/imos_model.h"
 
-#include <cstdio>
-#include <filesystem>
-
 #include "io/io_error.h"
+#include "model/tensor_convert.h"
+#include "net/checkpoint.h"
 
 namespace imos::model {
 
@@ -78,80 +77,45 @@ int ImosModelImpl::index_of_object(const std::string& s) const {
 }
 
 namespace {
-constexpr const char* kFormat = "imos-model-1";
+// Stored in the checkpoint: every parameter and buffer but the FK's, which come from the body
+// file, and the intent table, which is the checkpoint's intent_embeddings.
+bool stored(const std::string& name) { return name.rfind("fk.", 0) != 0 && name != "intent_table"; }
 
-std::string join(const std::vector<std::string>& v) {
-  std::string s;
-  for (const auto& x : v) s += (s.empty() ? "" : "\n") + x;
-  return s;
-}
-
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  size_t b = 0;
-  while (b <= s.size()) {
-    const size_t e = s.find('\n', b);
-    out.push_back(s.substr(b, e == std::string::npos ? std::string::npos : e - b));
-    if (e == std::string::npos) break;
-    b = e + 1;
-  }
-  return out;
+net::WeightArray weight_array(const torch::Tensor& t) {
+  const torch::Tensor c = t.detach().to(torch::kFloat32).contiguous();
+  return net::WeightArray::from_floats({c.sizes().begin(), c.sizes().end()}, c.data_ptr<float>(), c.numel());
 }
 }  // namespace
 
 void save_model(ImosModel& m, const std::string& path) {
-  torch::serialize::OutputArchive ar;
-  ar.write("format", c10::IValue(std::string(kFormat)));
-  ar.write("config", c10::IValue(m->cfg.to_json()));
-  ar.write("intents", c10::IValue(join(m->intents)));
-  ar.write("objects", c10::IValue(join(m->objects)));
-  ar.write("intent_embeddings", m->intent_table);
-  torch::serialize::OutputArchive weights;
-  m->save(weights);
-  ar.write("weights", weights);
-  const std::string tmp = path + ".tmp";
-  try {
-    ar.save_to(tmp);
-  } catch (const c10::Error& e) {
-    std::remove(tmp.c_str());
-    throw IoError(path + ": cannot write checkpoint (" + e.what_without_backtrace() + ")");
-  }
-  std::filesystem::rename(tmp, path);
+  net::Checkpoint c;
+  c.config = m->cfg;
+  c.intents = m->intents;
+  c.objects = m->objects;
+  c.intent_embeddings = to_matrix(m->intent_table, m->intent_table.size(0));
+  for (const auto& kv : m->named_parameters()) c.weights.emplace(kv.key(), weight_array(kv.value()));
+  for (const auto& kv : m->named_buffers())
+    if (stored(kv.key())) c.weights.emplace(kv.key(), weight_array(kv.value()));
+  net::write_checkpoint(c, path);
 }
 
 ImosModel load_model(const std::string& path, const body::BodyModel& bm) {
-  if (!std::filesystem::exists(path)) throw IoError(path + ": no such model file");
-  torch::serialize::InputArchive ar;
-  c10::IValue format, config, intents, objects;
-  torch::Tensor embeddings;
-  try {
-    ar.load_from(path);
-    if (!ar.try_read("format", format) || !format.isString() || format.toStringRef() != kFormat)
-      throw IoError(path + ": not an imos checkpoint (missing or unknown 'format', expected " + kFormat + ")");
-    ar.read("config", config);
-    ar.read("intents", intents);
-    ar.read("objects", objects);
-    ar.read("intent_embeddings", embeddings);
-  } catch (const c10::Error& e) {
-    throw IoError(path + ": corrupt or not an imos checkpoint (" + e.what_without_backtrace() + ")");
-  }
-  ModelConfig cfg;
-  try {
-    cfg = ModelConfig::from_json(config.toStringRef());
-  } catch (const std::exception& e) {
-    throw IoError(path + ": key 'config': " + e.what());
-  }
-  ImosModel m(cfg, bm, split(intents.toStringRef()), embeddings, split(objects.toStringRef()));
-  try {
-    torch::serialize::InputArchive weights;
-    ar.read("weights", weights);
-    m->load(weights);
-  } catch (const c10::Error& e) {
-    throw IoError(path + ": key 'weights': does not match the network described by its config (" +
-                  std::string(e.what_without_backtrace()).substr(0, 200) + ")");
-  }
-  for (const auto& p : m->parameters())
-    if (!torch::isfinite(p).all().item<bool>()) throw IoError(path + ": key 'weights': contains NaN or inf");
+  const net::Checkpoint c = net::read_checkpoint(path);
+  ImosModel m(c.config, bm, c.intents, to_tensor(c.intent_embeddings), c.objects);
+  torch::NoGradGuard no_grad;
+  size_t used = 0;
+  auto fill = [&](const std::string& name, torch::Tensor& t) {
+    const std::vector<int64_t> shape(t.sizes().begin(), t.sizes().end());
+    const net::WeightArray& w = c.weight(name, shape);
+    t.copy_(torch::from_blob(const_cast<float*>(w.data()), shape, torch::kFloat32));
+    ++used;
+  };
+  for (auto& kv : m->named_parameters()) fill(kv.key(), kv.value());
+  for (auto& kv : m->named_buffers())
+    if (stored(kv.key())) fill(kv.key(), kv.value());
+  if (used != c.weights.size())
+    throw IoError(path + ": holds " + std::to_string(c.weights.size()) + " weights, the network its config describes has " +
+                  std::to_string(used));
   m->eval();
   return m;
 }

@@ -14,15 +14,16 @@
 #include "io/motion_resample.h"
 #include "math/parallel_for.h"
 #include "math/rotation.h"
-#include "model/imos_model.h"
-#include "model/tensor_convert.h"
+#include "net/checkpoint.h"
+#include "net/network.h"
 #include "objects/catalog.h"
 
 namespace imos::synth {
 
-using model::kArmDim;
-using model::kBodyDim;
-using model::kPast;
+using net::kArmDim;
+using net::kBodyDim;
+using net::kObjDim;
+using net::kPast;
 
 namespace {
 
@@ -82,12 +83,12 @@ std::string known_list(const std::vector<std::string>& v) {
 
 }  // namespace
 
-std::string default_model_path() { return io::asset_path("models/imos_default.pt"); }
+std::string default_model_path() { return io::asset_path("models/imos_default.npz"); }
 
 struct Synthesizer::Impl {
   std::string model_path, body_path;
   body::BodyModel body;
-  std::optional<model::ImosModel> net;
+  std::unique_ptr<net::Network> net;
   std::unique_ptr<data::Choreographer> choreographer;
 };
 
@@ -95,8 +96,7 @@ Synthesizer::Synthesizer(const std::string& model_path, const std::string& body_
   impl_->model_path = model_path.empty() ? default_model_path() : model_path;
   impl_->body_path = body_path.empty() ? body::default_body_path() : body_path;
   impl_->body = body::load_body_model(impl_->body_path);
-  impl_->net.emplace(model::load_model(impl_->model_path, impl_->body));
-  (*impl_->net)->eval();
+  impl_->net = std::make_unique<net::Network>(net::read_checkpoint(impl_->model_path));
   // The initial state only needs the first 4 key frames of a take: 30 fps keeps the key-frame
   // spacing of the 120 fps training data within a frame and costs a quarter of the solves.
   data::ChoreographerOptions co;
@@ -106,21 +106,21 @@ Synthesizer::Synthesizer(const std::string& model_path, const std::string& body_
 
 Synthesizer::~Synthesizer() = default;
 
-const std::vector<std::string>& Synthesizer::intents() const { return (*impl_->net)->intents; }
-const std::vector<std::string>& Synthesizer::objects() const { return (*impl_->net)->objects; }
+const std::vector<std::string>& Synthesizer::intents() const { return impl_->net->intents(); }
+const std::vector<std::string>& Synthesizer::objects() const { return impl_->net->objects(); }
 const std::string& Synthesizer::model_path() const { return impl_->model_path; }
 const std::string& Synthesizer::body_path() const { return impl_->body_path; }
 const body::BodyModel& Synthesizer::body() const { return impl_->body; }
 
 std::vector<Motion> Synthesizer::run(const SynthRequest& rq, SynthTimings* timings) const {
-  model::ImosModel& net = *impl_->net;
+  const net::Network& net = *impl_->net;
   // ---- Validate: one clear line per problem.
   objects::intent_index(rq.intent);  // unknown intent: lists the known ones
   objects::find_object(rq.object);   // unknown object: lists the known ones
   if (!objects::supports(rq.object, rq.intent))
     throw std::invalid_argument("object '" + rq.object + "' does not support intent '" + rq.intent +
                                 "' (it supports: " + known_list(objects::find_object(rq.object).intents) + ")");
-  const int intent_idx = net->index_of_intent(rq.intent), object_idx = net->index_of_object(rq.object);
+  const int intent_idx = net.index_of_intent(rq.intent), object_idx = net.index_of_object(rq.object);
   if (intent_idx < 0)
     throw std::invalid_argument(impl_->model_path + ": the model was not trained on intent '" + rq.intent + "'");
   if (object_idx < 0)
@@ -178,66 +178,56 @@ std::vector<Motion> Synthesizer::run(const SynthRequest& rq, SynthTimings* timin
 
   // ---- 2. Autoregression over key frames t = 4..14, batched over the K samples.
   const auto t1 = std::chrono::steady_clock::now();
-  const int T = model::kWindow;
-  torch::NoGradGuard no_grad;
-  std::vector<RowMatrixXf> rot(K, RowMatrixXf(T, 6 * kNumJoints));          // the generated 6D
+  const int T = net::kWindow;
+  // Per sample k, key frame t: the 55-joint 6D, root and object (window frame), and the
+  // network's view of them, one row per sample and key frame at column t * width.
+  std::vector<RowMatrixXf> rot(K, RowMatrixXf(T, 6 * kNumJoints));
   std::vector<RowMatrixX3f> transl(K, RowMatrixX3f(T, 3));
   std::vector<RowMatrixX9f> objR(K, RowMatrixX9f(T, 9));
   std::vector<RowMatrixX3f> objp(K, RowMatrixX3f(T, 3));
-  torch::Tensor A(torch::zeros({K, T, kArmDim})), B(torch::zeros({K, T, kBodyDim})), V(torch::zeros({K, T, 3})),
-      O(torch::zeros({K, T, model::kObjDim}));
+  RowMatrixXf A = RowMatrixXf::Zero(K, T * kArmDim), B = RowMatrixXf::Zero(K, T * kBodyDim),
+              V = RowMatrixXf::Zero(K, T * 3), O = RowMatrixXf::Zero(K, T * kObjDim);
   for (int k = 0; k < K; ++k) {
     const data::Window& w = seeds[k].window;
     for (int t = 0; t < kPast; ++t) {
       rot[k].row(t) = w.rot6d.row(t);
       transl[k].row(t) = w.transl.row(t);
-      const torch::Tensor r6 = model::to_tensor(RowMatrixXf(w.rot6d.row(t)), {kNumJoints, 6});
-      B[k][t] = r6.narrow(0, 0, 16).reshape({kBodyDim});
-      A[k][t] = r6.narrow(0, 16, 6).reshape({kArmDim});
-      if (t > 0) V[k][t] = model::to_tensor(Eigen::VectorXf((w.transl.row(t) - w.transl.row(t - 1)).transpose()));
-      for (int c = 0; c < 3; ++c) O[k][t][c] = w.object_transl(t, c);
-      for (int c = 0; c < 6; ++c) O[k][t][3 + c] = w.object_rot6d(t, c);
+      B.block(k, t * kBodyDim, 1, kBodyDim) = w.rot6d.block(t, 0, 1, kBodyDim);  // joints 0..15
+      A.block(k, t * kArmDim, 1, kArmDim) = w.rot6d.block(t, kBodyDim, 1, kArmDim);  // joints 16..21
+      if (t > 0) V.block(k, t * 3, 1, 3) = w.transl.row(t) - w.transl.row(t - 1);
+      O.block(k, t * kObjDim, 1, 3) = w.object_transl.row(t);
+      O.block(k, t * kObjDim + 3, 1, 6) = w.object_rot6d.row(t);
       objR[k].row(t) = math::matrices_from_rot6d(RowMatrixX6f(w.object_rot6d.row(t))).row(0);
       objp[k].row(t) = w.object_transl.row(t);
     }
   }
-  model::StepInput in;
-  {
-    torch::Tensor bt = torch::zeros({K, kNumBetas}), it = torch::full({K}, intent_idx, torch::kInt64),
-                  ot = torch::full({K}, object_idx, torch::kInt64);
-    for (int k = 0; k < K; ++k)
-      for (int c = 0; c < kNumBetas; ++c) bt[k][c] = betas(c);
-    net->conditions(bt, it, ot, in);
-  }
+  const net::Conditions cond = net.conditions(betas.transpose().replicate(K, 1), std::vector<int>(K, intent_idx),
+                                              std::vector<int>(K, object_idx));
   // Noise: one stream per sample (seed + k), so a sample does not depend on its batch.
   std::vector<std::mt19937_64> rng;
   for (int k = 0; k < K; ++k) rng.emplace_back(static_cast<uint64_t>(rq.seed + k) * 0x9E3779B97F4A7C15ull + 0x1205);
   std::normal_distribution<float> normal(0.f, 1.f);
-  const int za = net->cfg.arm_latent, zb = net->cfg.body_latent;
+  const int za = net.config().arm_latent, zb = net.config().body_latent;
+  RowMatrixXf ea(K, za), eb(K, zb);
   for (int t = kPast; t < T; ++t) {
-    in.a_past = A.narrow(1, t - kPast, kPast);
-    in.b_past = B.narrow(1, t - kPast, kPast);
-    in.v_past = V.narrow(1, t - kPast, kPast);
-    in.o_past = O.narrow(1, t - kPast, kPast);
-    torch::Tensor ea = torch::empty({K, za}), eb = torch::empty({K, zb});
+    const int first = t - kPast;
+    const net::PastWindow past{A.middleCols(first * kArmDim, kPast * kArmDim), B.middleCols(first * kBodyDim, kPast * kBodyDim),
+                               O.middleCols(first * kObjDim, kPast * kObjDim), V.middleCols(first * 3, kPast * 3)};
     for (int k = 0; k < K; ++k) {
-      float* pa = ea[k].data_ptr<float>();
-      float* pb = eb[k].data_ptr<float>();
-      for (int i = 0; i < za; ++i) pa[i] = normal(rng[k]);
-      for (int i = 0; i < zb; ++i) pb[i] = normal(rng[k]);
+      for (int i = 0; i < za; ++i) ea(k, i) = normal(rng[k]);
+      for (int i = 0; i < zb; ++i) eb(k, i) = normal(rng[k]);
     }
-    const model::StepOutput out = net->step(in, /*posterior=*/false, /*teacher_arms=*/false, ea, eb);
-    A.select(1, t).copy_(out.a_t);
-    B.select(1, t).copy_(out.b_t);
-    V.select(1, t).copy_(out.v_t);
-    const RowMatrixXf a = model::to_matrix(out.a_t, K), b = model::to_matrix(out.b_t, K), v = model::to_matrix(out.v_t, K);
+    const net::StepResult out = net.step(cond, past, ea, eb);
+    A.middleCols(t * kArmDim, kArmDim) = out.arms;
+    B.middleCols(t * kBodyDim, kBodyDim) = out.body;
+    V.middleCols(t * 3, 3) = out.root_velocity;
     for (int k = 0; k < K; ++k) {
       SeedState& st = seeds[k];
       // 55 joints: body 0..15 and arms 16..21 generated; jaw, eyes, fingers keep the grasp.
       rot[k].row(t) = rot[k].row(kPast - 1);
-      rot[k].block(t, 0, 1, kBodyDim) = b.row(k);
-      rot[k].block(t, kBodyDim, 1, kArmDim) = a.row(k);
-      transl[k].row(t) = transl[k].row(t - 1) + v.row(k);
+      rot[k].block(t, 0, 1, kBodyDim) = out.body.row(k);
+      rot[k].block(t, kBodyDim, 1, kArmDim) = out.arms.row(k);
+      transl[k].row(t) = transl[k].row(t - 1) + out.root_velocity.row(k);
       Mat3 G;
       Vec3 p;
       joint_transform(impl_->body.parents, st.rest, matrices_of(rot[k].row(t).data()), transl[k].row(t).transpose(), st.wrist,
@@ -246,9 +236,8 @@ std::vector<Motion> Synthesizer::run(const SynthRequest& rq, SynthTimings* timin
       const Vec3 po = G * st.obj_in_wrist_p + p;
       objR[k].row(t) = Eigen::Map<const Eigen::RowVectorXf>(Eigen::Matrix<float, 3, 3, Eigen::RowMajor>(Ro).data(), 9);
       objp[k].row(t) = po.transpose();
-      const Eigen::Matrix<float, 6, 1> o6 = math::rot6d_from_matrix<float>(Ro);
-      for (int c = 0; c < 3; ++c) O[k][t][c] = po(c);
-      for (int c = 0; c < 6; ++c) O[k][t][3 + c] = o6(c);
+      O.block(k, t * kObjDim, 1, 3) = po.transpose();
+      O.block(k, t * kObjDim + 3, 1, 6) = math::rot6d_from_matrix<float>(Ro).transpose();
     }
   }
   const double t_model = seconds_since(t1);

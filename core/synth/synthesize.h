@@ -5,17 +5,17 @@
 //    requested betas (a training subject's style, picked by the seed) and the window of that
 //    take (data/windows.h: 15 key frames over the contact interval) gives the first 4 key
 //    frames: a subject standing at the table, the object just grasped by the procedural grasp.
-// 2. Key frames t = 4..14: one model step each (model/imos_model.h), latent noise drawn from
-//    the sample's seed, the root advanced by the predicted velocity; the object keeps the pose
-//    it had relative to the holding wrist at the last seed frame (the object/finger optimizer
-//    of the fitting stage replaces this rule once it exists), fingers, jaw and eyes keep the
-//    seed's grasp.
+// 2. Key frames t = 4..14: one network step each (net/network.h, the torch-free forward pass
+//    of model/imos_model.h), latent noise drawn from the sample's seed, the root advanced by
+//    the predicted velocity; the object keeps the pose it had relative to the holding wrist at
+//    the last seed frame (the object/finger optimizer of the fitting stage replaces this rule
+//    once it exists), fingers, jaw and eyes keep the seed's grasp.
 // 3. The 15 key frames (at the window's key-frame rate, or retimed to `seconds`) are resampled
 //    to `fps` with slerp (io/motion_resample.h), the object re-attached to the resampled wrist.
 // Sample k of a request with seed s is the motion of seed s + k: `--samples K` gives K motions,
 // each reproducible on its own.
 //
-// Torch-free header: the CLI and the Python bindings include it; libtorch stays in the .cpp.
+// Torch-free: the CLI, the Python module and the Blender add-on synthesize without libtorch.
 #ifndef IMOS_SYNTH_SYNTHESIZE_H_
 #define IMOS_SYNTH_SYNTHESIZE_H_
 
@@ -46,7 +46,7 @@ struct SynthTimings {
 /// A loaded model and body; `run` may be called many times (the Python API keeps one).
 class Synthesizer {
  public:
-  /// Empty paths: the shipped default model (assets/models/imos_default.pt) and body. Throws
+  /// Empty paths: the shipped default model (assets/models/imos_default.npz) and body. Throws
   /// IoError naming the file for a missing, corrupt or foreign checkpoint or body file.
   explicit Synthesizer(const std::string& model_path = "", const std::string& body_path = "");
   ~Synthesizer();
@@ -70,7 +70,7 @@ class Synthesizer {
   std::unique_ptr<Impl> impl_;
 };
 
-/// The shipped default model file (assets/models/imos_default.pt; may not exist in a build
+/// The shipped default model file (assets/models/imos_default.npz; may not exist in a build
 /// that has not trained it).
 std::string default_model_path();
 

@@ -8,7 +8,7 @@ namespace imos::train {
 
 struct TrainOptions {
   std::string data_dir;        ///< holds windows_{train,val}.npz (imos dataset make)
-  std::string out;             ///< the trained model file (.pt)
+  std::string out;             ///< the trained model file (.npz)
   std::string body_path;       ///< body model for the joint loss (default body when empty)
   std::string preset = "compact";
   std::string text = "glove";  ///< intent encoder: glove | onehot

@@ -15,7 +15,7 @@
 #include "body/body_model.h"
 #include "io/io_error.h"
 #include "model/imos_model.h"
-#include "model/model_config.h"
+#include "net/model_config.h"
 #include "train/distributed.h"
 #include "train/intent_table.h"
 #include "train/loss_plot.h"
@@ -196,7 +196,7 @@ double Trainer::validate(const WindowSet& val, double* mpjpe_mm) {
 void Trainer::save_state(int epoch) {
   if (dp_.rank() != 0) return;
   fs::create_directories(ckpt_dir_);
-  model::save_model(*model_, ckpt_dir_ + "/last.pt");
+  model::save_model(*model_, ckpt_dir_ + "/last.npz");
   torch::save(*optim_, ckpt_dir_ + "/last.optim");
   std::ofstream(ckpt_dir_ + "/state.txt") << epoch << " " << best_loss_ << " " << plateau_best_ << " " << plateau_bad_ << "\n";
 }
@@ -209,7 +209,7 @@ int Trainer::load_state() {
     throw IoError(state + ": cannot resume (no checkpoint state; train without --resume first)");
   // Weights through the checked loader, then copied into the live model.
   const body::BodyModel bm = body::load_body_model(opt_.body_path.empty() ? body::default_body_path() : opt_.body_path);
-  model::ImosModel saved = model::load_model(ckpt_dir_ + "/last.pt", bm);
+  model::ImosModel saved = model::load_model(ckpt_dir_ + "/last.npz", bm);
   {
     torch::NoGradGuard g;
     auto dst = (*model_)->named_parameters(), src = saved->named_parameters();
@@ -366,7 +366,7 @@ TrainReport Trainer::run() {
     if (dp_.rank() == 0 && score < best_loss_ && epoch + 1 > teacher_epochs) {
       best_loss_ = score;
       fs::create_directories(ckpt_dir_);
-      model::save_model(m, ckpt_dir_ + "/best.pt");
+      model::save_model(m, ckpt_dir_ + "/best.npz");
     }
     save_state(epoch + 1);
     rep.final_train_loss = train_loss;

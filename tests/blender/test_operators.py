@@ -110,15 +110,9 @@ def test_import_motion_missing_or_bad_motion_file(imos, fixture_body_path, tmp_p
 
 # --- synthesize --------------------------------------------------------------------------------
 
-def test_synthesize_reports_when_unavailable_or_bakes(imos, fixture_body_path):
+def test_synthesize_bakes_deterministically(imos, fixture_body_path):
     s = bpy.context.scene.imos
     s.body_path = fixture_body_path
-    if not hasattr(imos, "synthesize"):
-        with pytest.raises(RuntimeError) as ei:
-            bpy.ops.imos.synthesize(intent="drink", object="cup", seed=3)
-        _assert_clean_error(ei, operators.NO_SYNTHESIS)
-        assert _rigs() == [] and len(bpy.data.actions) == 0
-        return
     res = bpy.ops.imos.synthesize(intent="drink", object="cup", seed=3, fps=30.0, seconds=1.0)
     assert res == {"FINISHED"}
     arm = _rigs()[0]
@@ -138,7 +132,7 @@ def test_synthesize_bad_body_path_is_a_clean_error(imos, tmp_path):
         bpy.ops.imos.synthesize(body_path=str(tmp_path / "missing.npz"))
     msg = str(ei.value)
     assert "Traceback" not in msg
-    assert (operators.NO_SYNTHESIS in msg) or ("missing.npz" in msg)
+    assert "missing.npz" in msg
 
 
 # --- export_gltf -------------------------------------------------------------------------------

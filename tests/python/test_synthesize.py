@@ -13,13 +13,11 @@ import pytest
 import imos
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-DEFAULT_MODEL = ROOT / "assets" / "models" / "imos_default.pt"
-
-pytestmark = pytest.mark.skipif(not imos._core.has_synthesis, reason="built without libtorch")
+DEFAULT_MODEL = ROOT / "assets" / "models" / "imos_default.npz"
 
 
 def test_the_default_model_ships_and_knows_the_whole_vocabulary():
-    assert DEFAULT_MODEL.exists(), "assets/models/imos_default.pt is part of the product"
+    assert DEFAULT_MODEL.exists(), "assets/models/imos_default.npz is part of the product"
     assert DEFAULT_MODEL.stat().st_size <= 25 * 2**20
     s = imos.synthesizer()
     assert set(imos.intents()) <= set(s.intents)
@@ -77,8 +75,8 @@ def test_bad_requests_raise_clear_errors(tmp_path):
         imos.synthesize("takepicture", "cup")
     with pytest.raises(ValueError, match="betas"):
         imos.synthesize("drink", "cup", betas=[0.0] * 3)
-    with pytest.raises(imos.IoError, match="nope.pt"):
-        imos.synthesize("drink", "cup", model=tmp_path / "nope.pt")
+    with pytest.raises(imos.IoError, match="nope.npz"):
+        imos.synthesize("drink", "cup", model=tmp_path / "nope.npz")
 
 
 def test_cli_writes_npz_and_glb(tmp_path, imos_bin):
@@ -103,7 +101,7 @@ def test_cli_writes_npz_and_glb(tmp_path, imos_bin):
     (["--intent", "drink", "--object", "saxophone"], "saxophone"),
     (["--intent", "takepicture", "--object", "cup"], "does not support"),
     (["--intent", "drink", "--object", "cup", "--betas", "1,2,3"], "--betas"),
-    (["--intent", "drink", "--object", "cup", "--model", "/nonexistent/m.pt"], "/nonexistent/m.pt"),
+    (["--intent", "drink", "--object", "cup", "--model", "/nonexistent/m.npz"], "/nonexistent/m.npz"),
 ])
 def test_cli_bad_input_is_one_line_and_no_file(tmp_path, imos_bin, args, words):
     out = tmp_path / "x.glb"
@@ -114,7 +112,7 @@ def test_cli_bad_input_is_one_line_and_no_file(tmp_path, imos_bin, args, words):
 
 
 def test_cli_corrupt_checkpoint(tmp_path, imos_bin):
-    bad = tmp_path / "bad.pt"
+    bad = tmp_path / "bad.npz"
     bad.write_bytes(DEFAULT_MODEL.read_bytes()[:100000])
     out = tmp_path / "x.npz"
     r = subprocess.run([imos_bin, "synthesize", "--intent", "drink", "--object", "cup", "--model", str(bad),

@@ -117,7 +117,7 @@ TEST_F(ModelTest, StepShapesForEveryAblation) {
 TEST_F(ModelTest, CheckpointRoundTripAndCorruptFiles) {
   ImosModel m = make(ModelConfig::from_preset("compact"));
   m->eval();
-  const std::string path = (dir_ / "m.pt").string();
+  const std::string path = (dir_ / "m.npz").string();
   save_model(m, path);
   ImosModel back = load_model(path, body_);
   EXPECT_EQ(back->intents, (std::vector<std::string>{"drink", "pass", "lift"}));
@@ -128,11 +128,11 @@ TEST_F(ModelTest, CheckpointRoundTripAndCorruptFiles) {
   for (auto& kv : a) EXPECT_TRUE(torch::equal(kv.value(), b[kv.key()])) << kv.key();
   EXPECT_TRUE(torch::equal(m->intent_table, back->intent_table));
   // Corrupt: truncated, garbage, missing.
-  const std::string trunc = (dir_ / "trunc.pt").string();
+  const std::string trunc = (dir_ / "trunc.npz").string();
   fs::copy_file(path, trunc);
   fs::resize_file(trunc, fs::file_size(trunc) / 2);
-  std::ofstream((dir_ / "garbage.pt").string()) << "not a checkpoint";
-  for (const std::string p : {trunc, (dir_ / "garbage.pt").string(), (dir_ / "missing.pt").string()}) {
+  std::ofstream((dir_ / "garbage.npz").string()) << "not a checkpoint";
+  for (const std::string p : {trunc, (dir_ / "garbage.npz").string(), (dir_ / "missing.npz").string()}) {
     try {
       load_model(p, body_);
       FAIL() << "expected IoError for " << p;

@@ -44,7 +44,7 @@ class SynthTest : public ::testing::Test {
     fs::remove_all(*dir_);
     delete dir_;
   }
-  static std::string model_path() { return (*dir_ / "untrained.pt").string(); }
+  static std::string model_path() { return (*dir_ / "untrained.npz").string(); }
   static SynthRequest request(const std::string& intent = "drink", const std::string& object = "cup") {
     SynthRequest r;
     r.intent = intent;
@@ -171,14 +171,14 @@ TEST_F(SynthTest, BadRequestsSayWhatIsWrong) {
 }
 
 TEST_F(SynthTest, MissingOrCorruptModelIsAnIoErrorNamingTheFile) {
-  const std::string missing = (*dir_ / "nope.pt").string();
+  const std::string missing = (*dir_ / "nope.npz").string();
   try {
     Synthesizer s(missing);
     FAIL() << "no error";
   } catch (const IoError& e) {
     EXPECT_NE(std::string(e.what()).find(missing), std::string::npos);
   }
-  const std::string corrupt = (*dir_ / "corrupt.pt").string();
+  const std::string corrupt = (*dir_ / "corrupt.npz").string();
   {
     std::ifstream in(model_path(), std::ios::binary);
     std::string bytes((std::istreambuf_iterator<char>(in)), {});

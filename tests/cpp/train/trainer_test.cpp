@@ -82,7 +82,7 @@ class TrainerTest : public ::testing::Test {
 };
 
 TEST_F(TrainerTest, TrainsLogsAndResumes) {
-  TrainOptions o = options("m.pt");
+  TrainOptions o = options("m.npz");
   const TrainReport r = train(o);
   EXPECT_EQ(r.epochs_run, 2);
   EXPECT_TRUE(std::isfinite(r.final_train_loss));
@@ -110,17 +110,17 @@ TEST_F(TrainerTest, TrainsLogsAndResumes) {
 }
 
 TEST_F(TrainerTest, BadOptionsAndData) {
-  TrainOptions o = options("bad.pt");
+  TrainOptions o = options("bad.npz");
   o.batch = 33;
   o.micro_batches = 2;
   EXPECT_THROW(train(o), std::invalid_argument);
-  o = options("bad.pt");
+  o = options("bad.npz");
   o.data_dir = (dir_ / "nowhere").string();
   EXPECT_THROW(train(o), IoError);
-  o = options("bad.pt");
+  o = options("bad.npz");
   o.batch = 1000;  // more than the data
   EXPECT_THROW(train(o), IoError);
-  EXPECT_FALSE(fs::exists(dir_ / "bad.pt"));
+  EXPECT_FALSE(fs::exists(dir_ / "bad.npz"));
 }
 
 int run(const std::vector<std::string>& args) {
@@ -143,7 +143,7 @@ TEST_F(TrainerTest, DataParallelMatchesOneProcess) {
                                            "--batch", "32", "--threads", "1", "--quiet"};
   // One process, each batch as two halves (gradients averaged).
   auto one = common;
-  one.insert(one.end(), {"--out", (dir_ / "one.pt").string(), "--micro-batches", "2"});
+  one.insert(one.end(), {"--out", (dir_ / "one.npz").string(), "--micro-batches", "2"});
   int status = 0;
   waitpid(run(one), &status, 0);
   ASSERT_EQ(WEXITSTATUS(status), 0);
@@ -152,7 +152,7 @@ TEST_F(TrainerTest, DataParallelMatchesOneProcess) {
   std::vector<pid_t> pids;
   for (int rank = 0; rank < 2; ++rank) {
     auto a = common;
-    a.insert(a.end(), {"--out", (dir_ / ("dp" + std::to_string(rank) + ".pt")).string(), "--world-size", "2",
+    a.insert(a.end(), {"--out", (dir_ / ("dp" + std::to_string(rank) + ".npz")).string(), "--world-size", "2",
                        "--rank", std::to_string(rank), "--master", master});
     pids.push_back(run(a));
   }
@@ -161,14 +161,14 @@ TEST_F(TrainerTest, DataParallelMatchesOneProcess) {
     ASSERT_EQ(WEXITSTATUS(status), 0);
   }
   const body::BodyModel bm = body::load_body_model(body_path_);
-  model::ImosModel a = model::load_model((dir_ / "one.pt").string(), bm);
-  model::ImosModel b = model::load_model((dir_ / "dp0.pt").string(), bm);
+  model::ImosModel a = model::load_model((dir_ / "one.npz").string(), bm);
+  model::ImosModel b = model::load_model((dir_ / "dp0.npz").string(), bm);
   auto pa = a->named_parameters(), pb = b->named_parameters();
   ASSERT_EQ(pa.size(), pb.size());
   double max_diff = 0;
   for (auto& kv : pa) max_diff = std::max(max_diff, (kv.value() - pb[kv.key()]).abs().max().item<double>());
   EXPECT_LT(max_diff, 1e-5) << "largest weight difference between 1 process and 2 processes";
-  EXPECT_FALSE(fs::exists(dir_ / "dp1.pt"));  // only rank 0 writes the model
+  EXPECT_FALSE(fs::exists(dir_ / "dp1.npz"));  // only rank 0 writes the model
 }
 
 }  // namespace

@@ -1,5 +1,4 @@
 // imos train --data DIR --out FILE [options]: trains the generator on a dataset's windows.
-#ifdef IMOS_HAVE_LEARN  // built with the learning stages (IMOS_WITH_TORCH)
 #include <sys/resource.h>
 
 #include <cstdio>
@@ -12,14 +11,14 @@ namespace imos::cli {
 
 namespace {
 const char* kUsage =
-    "usage: imos train --data DIR --out FILE.pt [options]\n"
+    "usage: imos train --data DIR --out FILE.npz [options]\n"
     "  --data DIR            windows_{train,val}.npz of imos dataset make (or import-grab)\n"
     "  --preset P            compact (default) | paper;  --text glove (default) | onehot\n"
     "  --epochs N (150)  --batch B (64)  --lr-arm (1e-3)  --lr-body (5e-4)  --teacher-fraction (0.2)\n"
     "  --seed N  --threads T  --max-windows N  --no-attention  --whole-body  --body FILE\n"
     "  --checkpoint-dir DIR (FILE.ckpt)  --resume  --quiet\n"
     "  --world-size W --rank R --master host:port|file:PATH   data parallel over c10d (Gloo)\n"
-    "Writes FILE.pt, FILE.pt.csv (per-epoch losses) and FILE.pt.svg (the loss curve); docs/model.md.\n";
+    "Writes FILE.npz, FILE.npz.csv (per-epoch losses) and FILE.npz.svg (the loss curve); docs/model.md.\n";
 }  // namespace
 
 int run_train(const Argv& argv) {
@@ -71,4 +70,3 @@ int run_train(const Argv& argv) {
 }
 
 }  // namespace imos::cli
-#endif  // IMOS_HAVE_LEARN

@@ -1,12 +1,12 @@
 // Sizes and switches of the IMoS networks. Two presets: `paper` (the reference widths,
 // imos-method.md §1.6-1.8) and `compact` (sized for a 2-core CPU; docs/model.md says why).
-// Torch-free so that the CLI and bindings can build configurations.
-#ifndef IMOS_MODEL_MODEL_CONFIG_H_
-#define IMOS_MODEL_MODEL_CONFIG_H_
+// Torch-free: the CLI, the bindings and the torch-free forward pass (net/network.h) read it.
+#ifndef IMOS_NET_MODEL_CONFIG_H_
+#define IMOS_NET_MODEL_CONFIG_H_
 
 #include <string>
 
-namespace imos::model {
+namespace imos::net {
 
 constexpr int kWindow = 15;     ///< T: key frames per training window
 constexpr int kPast = 4;        ///< k: past frames the CVAEs see
@@ -45,6 +45,6 @@ struct ModelConfig {
   static ModelConfig from_json(const std::string& json);  ///< throws std::invalid_argument
 };
 
-}  // namespace imos::model
+}  // namespace imos::net
 
-#endif  // IMOS_MODEL_MODEL_CONFIG_H_
+#endif  // IMOS_NET_MODEL_CONFIG_H_

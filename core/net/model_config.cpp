@@ -1,9 +1,9 @@
-#include "model/model_config.h"
+#include "net/model_config.h"
 
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
-namespace imos::model {
+namespace imos::net {
 
 ModelConfig ModelConfig::from_preset(const std::string& preset) {
   ModelConfig c;
@@ -45,4 +45,4 @@ ModelConfig ModelConfig::from_json(const std::string& s) {
   return c;
 }
 
-}  // namespace imos::model
+}  // namespace imos::net
