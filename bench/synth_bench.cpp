@@ -1,11 +1,19 @@
 // Synthesis (core/synth) with the shipped default model: one motion of 15 key frames at 30 fps
-// output, cold (checkpoint and body loaded in the iteration, as one `imos synthesize` call does,
-// minus process start-up) and warm (a loaded Synthesizer, as the Python API and the Blender
-// add-on reuse it), and K samples at once. Wall time (UseRealTime). Run:
+// output, end to end (the `imos synthesize` process beside this binary, writing an .npz),
+// cold (checkpoint and body loaded in the iteration, as one `imos synthesize` call does, minus
+// process start-up) and warm (a loaded Synthesizer, as the Python API and the Blender add-on
+// reuse it), and K samples at once. Wall time (UseRealTime). Run:
 //   build/bin/imos bench --benchmark_filter=Synth --benchmark_repetitions=5
 #include <benchmark/benchmark.h>
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <climits>
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "synth/synthesize.h"
 
@@ -28,6 +36,39 @@ synth::SynthRequest drink(int64_t seed, int samples = 1) {
   r.fps = 30;
   return r;
 }
+
+std::filesystem::path self_dir() {
+  char buf[PATH_MAX];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof(buf) - 1);
+  return std::filesystem::path(std::string(buf, n > 0 ? n : 0)).parent_path();
+}
+
+void BM_SynthProcess(benchmark::State& state) {
+  if (!have_model(state)) return;
+  const std::string imos = (self_dir() / "imos").string();
+  const std::string out = (std::filesystem::temp_directory_path() / ("imos_bench_" + std::to_string(getpid()) + ".npz")).string();
+  int64_t seed = 0;
+  for (auto _ : state) {
+    std::vector<std::string> args{imos, "synthesize", "--intent", "drink", "--object", "cup",
+                                  "--seed", std::to_string(seed++), "--out", out};
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t quiet;
+    posix_spawn_file_actions_init(&quiet);
+    posix_spawn_file_actions_addopen(&quiet, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+    pid_t pid = 0;
+    int status = 0;
+    const int err = posix_spawn(&pid, imos.c_str(), &quiet, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&quiet);
+    if (err != 0 || waitpid(pid, &status, 0) != pid || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+      state.SkipWithError(("imos synthesize failed: " + imos).c_str());
+      break;
+    }
+  }
+  std::filesystem::remove(out);
+}
+BENCHMARK(BM_SynthProcess)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(7);
 
 void BM_SynthCold(benchmark::State& state) {
   if (!have_model(state)) return;

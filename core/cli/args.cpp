@@ -1,5 +1,6 @@
 #include "cli/args.h"
 
+#include <cstdio>
 #include <cstdlib>
 
 namespace imos::cli {
@@ -57,6 +58,18 @@ long long Args::get_int(const std::string& name, long long fallback) const {
   const long long v = std::strtoll(it->second.c_str(), &end, 10);
   if (end == it->second.c_str() || *end) throw UsageError("--" + name + ": expected an integer, got '" + it->second + "'");
   return v;
+}
+
+int run_reporting_errors(const std::function<int()>& command) {
+  try {
+    return command();
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "imos: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "imos: error: %s\n", e.what());
+    return 1;
+  }
 }
 
 }  // namespace imos::cli

@@ -3,6 +3,7 @@
 #ifndef IMOS_CLI_ARGS_H_
 #define IMOS_CLI_ARGS_H_
 
+#include <functional>
 #include <map>
 #include <set>
 #include <stdexcept>
@@ -33,6 +34,10 @@ class Args {
   std::set<std::string> flags_;
   std::vector<std::string> positional_;
 };
+
+/// Runs a command and turns what it throws into the CLI's contract: one line on stderr
+/// ("imos: ..." for usage, "imos: error: ..." otherwise) and exit status 2 or 1.
+int run_reporting_errors(const std::function<int()>& command);
 
 }  // namespace imos::cli
 

@@ -3,8 +3,6 @@
 #include <unistd.h>
 
 #include <climits>
-#include <cstdio>
-#include <exception>
 #include <iostream>
 #include <string>
 
@@ -47,7 +45,7 @@ int main(int argc, char** argv) {
   }
   const std::string command = argv[1];
   const imos::cli::Argv rest(argv + 2, argv + argc);
-  try {
+  return imos::cli::run_reporting_errors([&]() -> int {
     if (command == "--help" || command == "-h" || command == "help") {
       std::cout << kUsage;
       return 0;
@@ -71,11 +69,5 @@ int main(int argc, char** argv) {
       return imos::cli::exec_sibling(self_path(argv[0]), "imos_bench", rest, "build the imos_bench target");
     }
     throw imos::cli::UsageError("unknown command '" + command + "' (see imos --help)");
-  } catch (const imos::cli::UsageError& e) {
-    std::fprintf(stderr, "imos: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "imos: error: %s\n", e.what());
-    return 1;
-  }
+  });
 }

@@ -270,11 +270,15 @@ T convert(S v) {
 template <class T, class S>
 void convert_all(const std::vector<uint8_t>& bytes, std::vector<T>* out) {
   const size_t n = bytes.size() / sizeof(S);
-  out->reserve(n);
+  out->resize(n);
+  if constexpr (std::is_same_v<T, S>) {  // the common case (float32 read as float): one copy
+    if (n) std::memcpy(out->data(), bytes.data(), n * sizeof(S));
+    return;
+  }
   for (size_t i = 0; i < n; ++i) {
     S v;
     std::memcpy(&v, bytes.data() + i * sizeof(S), sizeof(S));
-    out->push_back(convert<T>(v));
+    (*out)[i] = convert<T>(v);
   }
 }
 

@@ -64,18 +64,6 @@ StepOutput ImosModelImpl::step(const StepInput& in, bool posterior, bool teacher
   return out;
 }
 
-int ImosModelImpl::index_of_intent(const std::string& s) const {
-  for (size_t i = 0; i < intents.size(); ++i)
-    if (intents[i] == s) return static_cast<int>(i);
-  return -1;
-}
-
-int ImosModelImpl::index_of_object(const std::string& s) const {
-  for (size_t i = 0; i < objects.size(); ++i)
-    if (objects[i] == s) return static_cast<int>(i);
-  return -1;
-}
-
 namespace {
 // Stored in the checkpoint: every parameter and buffer but the FK's, which come from the body
 // file, and the intent table, which is the checkpoint's intent_embeddings.

@@ -46,8 +46,6 @@ struct ImosModelImpl : torch::nn::Module {
   /// `eps_arm` (B,arm_latent), `eps_body` (B,body_latent): the noise (zeros: the mean).
   StepOutput step(const StepInput& in, bool posterior, bool teacher_arms, const torch::Tensor& eps_arm,
                   const torch::Tensor& eps_body);
-  int index_of_intent(const std::string& intent) const;  ///< -1 when unknown
-  int index_of_object(const std::string& object) const;  ///< -1 when unknown
 
   ModelConfig cfg;
   ArmCvae arm{nullptr};

@@ -2,8 +2,6 @@
 // `imos train ...` replaces itself by `imos-learn train ...` (cli/exec_sibling.cpp), so that
 // the other commands start without libtorch. Exit status and errors as `imos` (cli/main.cpp).
 #include <algorithm>
-#include <cstdio>
-#include <exception>
 
 #include "cli/args.h"
 #include "cli/commands.h"
@@ -11,14 +9,8 @@
 int main(int argc, char** argv) {
   const std::string command = argc > 1 ? argv[1] : "";
   const imos::cli::Argv rest(argv + std::min(argc, 2), argv + argc);
-  try {
+  return imos::cli::run_reporting_errors([&]() -> int {
     if (command == "train") return imos::cli::run_train(rest);
     throw imos::cli::UsageError("imos-learn: unknown command '" + command + "' (expected: train; see imos --help)");
-  } catch (const imos::cli::UsageError& e) {
-    std::fprintf(stderr, "imos: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "imos: error: %s\n", e.what());
-    return 1;
-  }
+  });
 }
