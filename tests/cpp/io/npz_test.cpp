@@ -19,6 +19,8 @@
 #include <string>
 #include <vector>
 
+#include "support/error_of.h"
+
 namespace imos::io {
 namespace {
 
@@ -39,18 +41,7 @@ void write_bytes(const std::string& path, const std::vector<uint8_t>& bytes) {
 }
 
 // The IoError message `f` throws; a test failure if it throws nothing or something else.
-std::string io_error(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const IoError& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected IoError, got another exception: " << e.what();
-    return "";
-  }
-  ADD_FAILURE() << "expected IoError, nothing was thrown";
-  return "";
-}
+std::string io_error(const std::function<void()>& f) { return testing_support::error_of<IoError>(f); }
 
 // A fresh directory, removed with everything in it at the end of the test.
 class TempDir {

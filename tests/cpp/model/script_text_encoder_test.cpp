@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "io/io_error.h"
+#include "support/error_of.h"
 
 namespace imos::model {
 namespace {
@@ -76,19 +77,7 @@ class ScriptTextEncoderTest : public ::testing::Test {
   fs::path dir_;
 };
 
-template <class E>
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "unexpected exception type: " << e.what();
-    return "";
-  }
-  ADD_FAILURE() << "nothing was thrown";
-  return "";
-}
+using testing_support::error_of;
 
 // Expected output: normalise(mean of the embedding rows `ids` that are not pad).
 Eigen::VectorXf expected(const std::vector<int64_t>& ids) {

@@ -18,6 +18,7 @@
 
 #include "io/npz.h"
 #include "objects/catalog.h"
+#include "support/error_of.h"
 #include "text/nearest_intent.h"
 #include "text/word_table.h"
 
@@ -78,19 +79,7 @@ class WarningCapture {
   WarningHandler previous_;
 };
 
-template <class E>
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "unexpected exception type: " << e.what();
-    return "";
-  }
-  ADD_FAILURE() << "nothing was thrown";
-  return "";
-}
+using testing_support::error_of;
 
 using Words = std::vector<std::string>;
 
