@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
+#include <vector>
 
 #include "objects/object_mesh.h"
 
@@ -72,7 +74,13 @@ class HandPoser {
   std::array<Eigen::Matrix<double, 3, 4>, 15> A_;
 };
 
-// Signed distance of world points to the posed object, culled by the bounding box.
+// Lower bounds stand in for measurements where they prove what a measurement would decide.
+// kSlack (1 nm) absorbs double rounding, so a skipped measurement never changes a decision (the
+// planner resolves 0.2 mm).
+constexpr double kSlack = 1e-9;
+
+// Signed distance of world points to the posed object, culled by the bounding box: `far` for
+// a point more than `far` outside it (at least that far from the surface).
 class ObjectDistance {
  public:
   ObjectDistance(const ObjectGeometry& o, const Rigid& pose, double far)
@@ -82,6 +90,15 @@ class ObjectDistance {
     if (!box_.contains(x)) return far_;
     return o_.query->signed_distance(x);
   }
+  /// A lower bound of operator() without a query: a point outside the mesh's box is outside a
+  /// closed mesh, at least its distance to the box from the surface. -inf inside the box (it
+  /// may be inside the object) and for an open mesh.
+  double lower_bound(const Vec3& world) const {
+    const double outside = o_.box.exteriorDistance(inv_ * world);
+    if (!(outside > 0) || !o_.query->closed()) return -std::numeric_limits<double>::infinity();
+    return std::min(outside, far_) - kSlack;
+  }
+  double far() const { return far_; }
 
  private:
   const ObjectGeometry& o_;
@@ -90,34 +107,64 @@ class ObjectDistance {
   double far_;
 };
 
-// Per hand vertex: where its signed distance was last measured, and the value. A vertex that
-// has moved by less than (last - stop) since cannot have come below `stop` (the signed distance
-// is 1-Lipschitz), so it is not measured again.
+// Per hand vertex: where its signed distance was last measured, and the value. The signed
+// distance is 1-Lipschitz, so a vertex that has moved by r since would measure at least d - r
+// now, or `far` if it has left the culling box (`bound`).
 struct DistanceCache {
   std::vector<Vec3> x;
   std::vector<double> d;
-  explicit DistanceCache(int n) : x(n, Vec3::Zero()), d(n, std::numeric_limits<double>::quiet_NaN()) {}
+  double far;
+  DistanceCache(int n, double far) : x(n, Vec3::Zero()), d(n, std::numeric_limits<double>::quiet_NaN()), far(far) {}
+  double bound(int i, const Vec3& v) const {
+    if (std::isnan(d[i])) return -std::numeric_limits<double>::infinity();
+    return std::min(d[i] - (v - x[i]).norm(), far) - kSlack;
+  }
 };
 
-// Min signed distance over some hand vertices (a lower bound where the cache proves it is at
+// The best lower bound of what hand vertex i would measure at v, without measuring it.
+double lower_bound(const ObjectDistance& dist, const DistanceCache* cache, int i, const Vec3& v) {
+  return std::max(cache ? cache->bound(i, v) : -std::numeric_limits<double>::infinity(), dist.lower_bound(v));
+}
+
+// Min signed distance over some hand vertices (a lower bound where the bounds prove it is at
 // least `stop`), stopping early below `stop`; `which` gets the vertex that went below.
 double min_distance(const HandPoser& hp, const ObjectDistance& dist, const std::vector<int>& idx, double stop,
                     DistanceCache* cache, int* which = nullptr) {
   double m = std::numeric_limits<double>::infinity();
   for (int i : idx) {
     const Vec3 v = hp.vertex(i);
-    if (cache && !std::isnan(cache->d[i])) {
-      const double lower = cache->d[i] - (v - cache->x[i]).norm();
-      if (lower >= stop) {
-        m = std::min(m, lower);
-        continue;
-      }
+    const double lower = lower_bound(dist, cache, i, v);
+    if (lower >= stop) {
+      m = std::min(m, lower);
+      continue;
     }
     const double d = dist(v);
     if (cache) cache->x[i] = v, cache->d[i] = d;
     if (d < m && which) *which = i;
     m = std::min(m, d);
     if (m < stop) break;
+  }
+  return m;
+}
+
+// The exact min signed distance over some hand vertices. They are measured from the lowest
+// bound up, and the rest are skipped once a bound reaches the min so far: no vertex at least
+// that far away can lower it.
+double exact_min_distance(const HandPoser& hp, const ObjectDistance& dist, const std::vector<int>& idx,
+                          DistanceCache* cache) {
+  std::vector<std::pair<double, int>> by_bound;  // (bound, position in idx)
+  std::vector<Vec3> v(idx.size());
+  for (size_t k = 0; k < idx.size(); ++k) {
+    v[k] = hp.vertex(idx[k]);
+    by_bound.push_back({lower_bound(dist, cache, idx[k], v[k]), static_cast<int>(k)});
+  }
+  std::sort(by_bound.begin(), by_bound.end());
+  double m = std::numeric_limits<double>::infinity();
+  for (const auto& [lower, k] : by_bound) {
+    if (lower >= m) break;
+    const double d = dist(v[k]);
+    if (cache) cache->x[idx[k]] = v[k], cache->d[idx[k]] = d;
+    m = std::min(m, d);
   }
   return m;
 }
@@ -241,12 +288,21 @@ HandGrasp plan_grasp(const BodyRig& rig, body::Side side, const ObjectGeometry& 
   const ObjectDistance dist(object, object_pose, 0.05);
   std::vector<int> all(hand.verts.size());
   for (int i = 0; i < hand.verts.size(); ++i) all[i] = i;
-  DistanceCache cache(hand.verts.size());
+  DistanceCache cache(hand.verts.size(), dist.far());
+  // The cached bound needs a closed mesh (a 1-Lipschitz signed distance): on an open user mesh
+  // the push-out and the final clearance measure every vertex, as the fingers always did.
+  DistanceCache* const closed_cache = object.query->closed() ? &cache : nullptr;
   // Push the open hand back along -n, just far enough for it to clear the surface (bisection
-  // on the offset; at most 8 cm).
+  // on the offset; at most 8 cm). The vertex that stopped the last test is tested first: a hand
+  // still in the object usually fails on it again.
+  std::vector<int> order = all;
   const auto clear_at = [&](double off) {
     hp.set_wrist(R, wrist - n * off);
-    return min_distance(hp, dist, all, spec.clearance, nullptr) >= spec.clearance;
+    int hit = -1;
+    if (min_distance(hp, dist, order, spec.clearance, closed_cache, &hit) >= spec.clearance) return true;
+    const auto at = std::find(order.begin(), order.end(), hit);
+    std::rotate(order.begin(), at, at + 1);
+    return false;
   };
   if (!clear_at(0)) {
     double lo = 0, hi = 0.01;
@@ -339,7 +395,7 @@ HandGrasp plan_grasp(const BodyRig& rig, body::Side side, const ObjectGeometry& 
     }
   }
   g.closed = hp.fingers();
-  g.clearance = min_distance(hp, dist, all, -1e9, nullptr);
+  g.clearance = exact_min_distance(hp, dist, all, closed_cache);
   g.wrist = {R, wrist};
   g.object_in_wrist = g.wrist.inverse() * object_pose;
   return g;
