@@ -169,31 +169,6 @@ double exact_min_distance(const HandPoser& hp, const ObjectDistance& dist, const
   return m;
 }
 
-// Ray (o + s d, s >= 0) against the posed mesh: the nearest hit parameter, or -1.
-double ray_hit(const ObjectGeometry& obj, const Rigid& pose, const Vec3& o, const Vec3& d) {
-  const Rigid inv = pose.inverse();
-  const Vec3 lo = inv * o, ld = inv.R * d;
-  double best = -1;
-  for (int f = 0; f < obj.mesh.F.rows(); ++f) {
-    const Vec3 a = obj.mesh.V.row(obj.mesh.F(f, 0)).transpose().cast<double>();
-    const Vec3 b = obj.mesh.V.row(obj.mesh.F(f, 1)).transpose().cast<double>();
-    const Vec3 c = obj.mesh.V.row(obj.mesh.F(f, 2)).transpose().cast<double>();
-    // Moller-Trumbore.
-    const Vec3 e1 = b - a, e2 = c - a, p = ld.cross(e2);
-    const double det = e1.dot(p);
-    if (std::abs(det) < 1e-14) continue;
-    const Vec3 tv = lo - a;
-    const double u = tv.dot(p) / det;
-    if (u < 0 || u > 1) continue;
-    const Vec3 q = tv.cross(e1);
-    const double v = ld.dot(q) / det;
-    if (v < 0 || u + v > 1) continue;
-    const double s = e2.dot(q) / det;
-    if (s >= 0 && (best < 0 || s < best)) best = s;
-  }
-  return best;
-}
-
 }  // namespace
 
 std::shared_ptr<const ObjectGeometry> load_object_geometry(const std::string& name) {
@@ -255,7 +230,8 @@ Rigid place_hand(const BodyRig& rig, body::Side side, const ObjectGeometry& obje
   const Mat3 R = wrist_rotation_for_frame(hand, frame);
   // 2. Palm point on the surface along the approach ray.
   Vec3 surface = spec.aim;
-  const double s = ray_hit(object, object_pose, spec.aim - n * 1.0, n);
+  const Rigid inv = object_pose.inverse();
+  const double s = object.query->ray_hit(inv * (spec.aim - n * 1.0), inv.R * n);
   if (s >= 0) {
     surface = spec.aim - n * 1.0 + n * s;
   } else {

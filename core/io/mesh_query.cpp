@@ -74,6 +74,40 @@ double corner_angle(const Vec3& p, const Vec3& q, const Vec3& r) {
   return std::atan2(u.cross(v).norm(), u.dot(v));
 }
 
+// Moller-Trumbore: the ray parameter s of the ray o + s d through triangle t, or -1 when it
+// misses (or runs parallel to it).
+double ray_triangle(const Vec3& o, const Vec3& d, const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 e1 = b - a, e2 = c - a, p = d.cross(e2);
+  const double det = e1.dot(p);
+  if (std::abs(det) < 1e-14) return -1;
+  const Vec3 tv = o - a;
+  const double u = tv.dot(p) / det;
+  if (u < 0 || u > 1) return -1;
+  const Vec3 q = tv.cross(e1);
+  const double v = d.dot(q) / det;
+  if (v < 0 || u + v > 1) return -1;
+  return e2.dot(q) / det;
+}
+
+// Whether the ray o + s d, s >= 0, meets the box grown by `margin` (slabs; a zero direction
+// component passes when o lies in that slab).
+bool ray_meets_box(const Vec3& o, const Vec3& d, const Eigen::AlignedBox3d& box, double margin) {
+  double t0 = 0, t1 = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 3; ++k) {
+    const double lo = box.min()(k) - margin, hi = box.max()(k) + margin;
+    if (d(k) == 0) {
+      if (o(k) < lo || o(k) > hi) return false;
+      continue;
+    }
+    double a = (lo - o(k)) / d(k), b = (hi - o(k)) / d(k);
+    if (a > b) std::swap(a, b);
+    t0 = std::max(t0, a);
+    t1 = std::min(t1, b);
+    if (t0 > t1) return false;
+  }
+  return true;
+}
+
 uint64_t edge_key(int32_t u, int32_t v) {
   return (static_cast<uint64_t>(static_cast<uint32_t>(u)) << 32) | static_cast<uint32_t>(v);
 }
@@ -189,6 +223,29 @@ void MeshQuery::query(int id, const Vec3& p, Hit* best) const {
   const int first = left_first ? n.left : n.right, second = left_first ? n.right : n.left;
   if (std::min(dl, dr) < best->sqdist) query(first, p, best);
   if (std::max(dl, dr) < best->sqdist) query(second, p, best);
+}
+
+void MeshQuery::ray_query(int id, const Vec3& o, const Vec3& d, double* best) const {
+  // 1 um, far above the rounding of a hit that Moller-Trumbore accepts: no hit is culled.
+  constexpr double kMargin = 1e-6;
+  const Node& n = nodes_[id];
+  if (!ray_meets_box(o, d, n.box, kMargin)) return;
+  if (n.left >= 0) {
+    ray_query(n.left, o, d, best);
+    ray_query(n.right, o, d, best);
+    return;
+  }
+  for (int i = n.begin; i < n.end; ++i) {
+    const Triangle& t = tri_[order_[i]];
+    const double s = ray_triangle(o, d, t.a, t.b, t.c);
+    if (s >= 0 && (*best < 0 || s < *best)) *best = s;
+  }
+}
+
+double MeshQuery::ray_hit(const Vec3& o, const Vec3& d) const {
+  double best = -1;
+  ray_query(0, o, d, &best);
+  return best;
 }
 
 MeshQuery::Hit MeshQuery::closest(const Vec3& p) const {

@@ -70,6 +70,12 @@ class MeshQuery {
                   int* face = nullptr) const;
   double signed_distance(const Eigen::Vector3d& p) const;
 
+  /// Nearest intersection of the ray o + s d, s >= 0, with the triangles (Moller-Trumbore, both
+  /// faces): its s, in units of |d|, or -1 when the ray misses. The tree only culls the
+  /// triangles whose (slightly enlarged) boxes the ray misses, so the answer is bit for bit the
+  /// test over every triangle.
+  double ray_hit(const Eigen::Vector3d& o, const Eigen::Vector3d& d) const;
+
   /// True when every edge is shared by exactly two faces, in opposite directions (a closed,
   /// consistently oriented 2-manifold): then the signed distance is exact.
   bool closed() const { return closed_; }
@@ -100,6 +106,7 @@ class MeshQuery {
 
   int build(int begin, int end, const std::vector<Eigen::Vector3d>& centroid);
   void query(int node, const Eigen::Vector3d& p, Hit* best) const;
+  void ray_query(int node, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double* best) const;
   Hit closest(const Eigen::Vector3d& p) const;
   Eigen::Vector3d pseudo_normal(const Hit& hit) const;
 

@@ -173,6 +173,65 @@ TEST(MeshQuery, MatchesBruteForceOnTriangleSoup) {
   }
 }
 
+TEST(MeshQuery, RayHitsTheCubeAndTheSphere) {
+  const MeshQuery cube(unit_cube());
+  EXPECT_DOUBLE_EQ(cube.ray_hit(Eigen::Vector3d(0.5, 0.25, -1), Eigen::Vector3d(0, 0, 1)), 1.0);
+  EXPECT_DOUBLE_EQ(cube.ray_hit(Eigen::Vector3d(0.5, 0.25, -1), Eigen::Vector3d(0, 0, 2)), 0.5);  // units of |d|
+  EXPECT_DOUBLE_EQ(cube.ray_hit(Eigen::Vector3d(0.5, 0.5, 0.5), Eigen::Vector3d(1, 0, 0)), 0.5);  // from inside
+  EXPECT_EQ(cube.ray_hit(Eigen::Vector3d(0.5, 0.5, -1), Eigen::Vector3d(0, 0, -1)), -1);         // pointing away
+  EXPECT_EQ(cube.ray_hit(Eigen::Vector3d(2, 0.5, -1), Eigen::Vector3d(0, 0, 1)), -1);            // beside it
+  const double r = 0.05;
+  const MeshQuery sphere(uv_sphere(r, 48, 96));
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0, 1);
+  for (int i = 0; i < 200; ++i) {
+    const Eigen::Vector3d d = Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized();
+    EXPECT_NEAR(sphere.ray_hit(-d, d), 1 - r, r * (1 - std::cos(M_PI / 48)) * 2) << d.transpose();
+  }
+}
+
+// The tree culls only triangles the ray cannot hit: the nearest hit is bit for bit the one of a
+// test over every triangle, also for rays through the soup's corners and edges.
+TEST(MeshQuery, RayHitMatchesEveryTriangleOnTriangleSoup) {
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<float> u(-1, 1);
+  TriMesh soup;
+  const int nf = 500;
+  soup.V.resize(3 * nf, 3);
+  soup.F.resize(nf, 3);
+  for (int f = 0; f < nf; ++f) {
+    const Eigen::Vector3f c(u(rng), u(rng), u(rng));
+    for (int k = 0; k < 3; ++k) soup.V.row(3 * f + k) = (c + 0.1f * Eigen::Vector3f(u(rng), u(rng), u(rng))).transpose();
+    soup.F.row(f) << 3 * f, 3 * f + 1, 3 * f + 2;
+  }
+  const MeshQuery q(soup);
+  std::vector<MeshQuery> singles;
+  for (int f = 0; f < nf; ++f) {
+    TriMesh t;
+    t.V = soup.V.middleRows(3 * f, 3);
+    t.F.resize(1, 3);
+    t.F << 0, 1, 2;
+    singles.emplace_back(t);
+  }
+  int hits = 0;
+  for (int i = 0; i < 600; ++i) {
+    const Eigen::Vector3d o(2 * u(rng), 2 * u(rng), 2 * u(rng));
+    // A third of the rays aim exactly at a corner, a third at an edge's midpoint.
+    const int f = i % nf;
+    const Eigen::Vector3d a = soup.V.row(3 * f).cast<double>().transpose(), b = soup.V.row(3 * f + 1).cast<double>().transpose();
+    const Eigen::Vector3d target = i % 3 == 0 ? a : i % 3 == 1 ? Eigen::Vector3d(0.5 * (a + b)) : Eigen::Vector3d(u(rng), u(rng), u(rng));
+    const Eigen::Vector3d d = target - o;
+    double best = -1;
+    for (const MeshQuery& t : singles) {
+      const double s = t.ray_hit(o, d);
+      if (s >= 0 && (best < 0 || s < best)) best = s;
+    }
+    ASSERT_EQ(q.ray_hit(o, d), best) << i;
+    hits += best >= 0;
+  }
+  EXPECT_GT(hits, 300);
+}
+
 TEST(MeshQuery, BatchedFormsAgreeWithSinglePoint) {
   const MeshQuery q(uv_sphere(1.0, 12, 24));
   RowMatrixX3f P(1000, 3);
