@@ -71,6 +71,41 @@ void BM_ChoreoWindow(benchmark::State& state) {
 }
 BENCHMARK(BM_ChoreoWindow)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
+// Synthesis's initial state (core/synth, step 1) per (intent, object): the first k = 4 key
+// frames of the window of a 30 fps take with the user's shape (zero betas), the subjects s2..s9
+// and takes in turn as the seeds 0, 1, 2, ... pick them. Warm: the object and the rig are built
+// before the loop, as a loaded Synthesizer has them. Second argument 1: make_window(choreographer,
+// spec, 4), which solves the take only up to key frame 3; 0: the whole take, then its window.
+const char* kSeedPairs[][2] = {{"drink", "cup"},   {"takepicture", "camera"}, {"pass", "mug"}, {"lift", "mug"},
+                               {"call", "phone"},  {"eat", "apple"},          {"offhand", "camera"}};
+
+void BM_ChoreoSeedWindow(benchmark::State& state) {
+  static const data::Choreographer ch(default_body(), [] {
+    data::ChoreographerOptions o;
+    o.fps = 30;
+    return o;
+  }());
+  const char* const* pair = kSeedPairs[state.range(0)];
+  const bool head = state.range(1) != 0;
+  data::TakeSpec spec;
+  spec.intent = pair[0];
+  spec.object = pair[1];
+  spec.betas = Eigen::VectorXf::Zero(kNumBetas);
+  ch.object(spec.object);
+  ch.rig_for_betas(spec.betas);
+  int seed = 0;
+  for (auto _ : state) {
+    spec.subject = data::subject_ids()[1 + seed % 8];
+    spec.take = seed / 8 + 1;
+    ++seed;
+    const data::WindowResult w = head ? data::make_window(ch, spec, data::kPastFrames)
+                                      : data::make_window(ch.make(spec), default_body(), data::sequence_name(spec));
+    benchmark::DoNotOptimize(w.window.rot6d.data());
+  }
+  state.SetLabel(std::string(pair[0]) + "/" + pair[1] + (head ? " head" : " whole take"));
+}
+BENCHMARK(BM_ChoreoSeedWindow)->ArgsProduct({{0, 1, 2, 3, 4, 5, 6}, {0, 1}})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(16);
+
 // A whole build of a subset (2 subjects x 4 pairs): sequences/s over all cores and MB written.
 void BM_DatasetBuild(benchmark::State& state) {
   const std::string dir = (std::filesystem::temp_directory_path() / "imos_bench_dataset").string();

@@ -411,7 +411,12 @@ constexpr double kTrunkLag = 0.15;  // seconds
 class TakeBuilder {
  public:
   TakeBuilder(const Choreographer& ch, const TakeSpec& spec);
-  Motion run(TakeInfo* info);
+  /// F, the take's length in frames.
+  int num_frames() const { return static_cast<int>(std::ceil(end_t_ * fps_)) + 1; }
+  /// (F,2) the contact run() stores, from the timeline alone.
+  ContactTrack contact() const;
+  /// Solves the first `frames` (<= F) frames, each from the ones before it.
+  Motion run(int frames, TakeInfo* info);
 
  private:
   double u(double a, double b) { return a + (b - a) * std::uniform_real_distribution<double>(0, 1)(rng_); }
@@ -448,6 +453,7 @@ class TakeBuilder {
   void solve_head(const JointFrame& f, double t, const Vec3& object, JointRotations& L) const;
   void plan_transfer(const Rigid& O_now);
   Rigid assist_target(int s, double t, const Rigid& rest, const Rigid& O_now) const;
+  bool holds(int s, double t) const;
   bool head_anchor(const ObjectKey& k) const {
     return k.anchor == Anchor::kMouth || k.anchor == Anchor::kEyes || k.anchor == Anchor::kEar || k.anchor == Anchor::kCrown;
   }
@@ -1076,8 +1082,22 @@ Rigid TakeBuilder::assist_target(int s, double t, const Rigid& rest, const Rigid
   return target;
 }
 
-Motion TakeBuilder::run(TakeInfo* info_out) {
-  const int F = static_cast<int>(std::ceil(end_t_ * fps_)) + 1;
+// Whether hand s holds the object at time t. The other hand of an offhand take plans its grasp
+// (plan_transfer) on the first frame of its reach.
+bool TakeBuilder::holds(int s, double t) const {
+  const HandPlan& p = plan_[s];
+  const bool planned = p.planned || (transfer_ && s != acting_ && t >= p.reach_t0);
+  return p.active && planned && t >= p.grasp_t && t <= p.release_t && t >= p.hold_t0;
+}
+
+ContactTrack TakeBuilder::contact() const {
+  ContactTrack c(num_frames(), 2);
+  for (int fi = 0; fi < c.rows(); ++fi)
+    for (int s = 0; s < 2; ++s) c(fi, s) = holds(s, fi * dt_) ? 1 : 0;
+  return c;
+}
+
+Motion TakeBuilder::run(int F, TakeInfo* info_out) {
   const double sp = style_.speed;
   Motion m = Motion::zeros(F);
   m.fps = static_cast<float>(fps_);
@@ -1254,7 +1274,7 @@ Motion TakeBuilder::run(TakeInfo* info_out) {
           target.w_pref = 1 - smooth_ramp(t, p.reach_t0, p.reach_t0 + 0.4 * T);
           open_w = smooth_ramp(t, p.reach_t0 + 0.2 * T, p.reach_t0 + 0.75 * T);
         } else if (t <= p.release_t) {
-          holding[s] = t >= p.hold_t0;
+          holding[s] = holds(s, t);
           target = ArmTarget(wrist_for(O_now, g));
           target.w_pref = 0;
           open_w = 1;
@@ -1453,8 +1473,13 @@ std::shared_ptr<const ObjectGeometry> Choreographer::object(const std::string& n
 }
 
 Motion Choreographer::make(const TakeSpec& spec, TakeInfo* info) const {
+  return make(spec, [](const ContactTrack& contact) { return static_cast<int>(contact.rows()); }, info);
+}
+
+Motion Choreographer::make(const TakeSpec& spec, const FramesToSolve& frames_to_solve, TakeInfo* info) const {
   objects::intent_index(spec.intent);  // throws with the list for an unknown intent
-  return TakeBuilder(*this, spec).run(info);
+  TakeBuilder take(*this, spec);
+  return take.run(std::clamp(frames_to_solve(take.contact()), 0, take.num_frames()), info);
 }
 
 }  // namespace imos::data

@@ -36,6 +36,7 @@
 #define IMOS_DATA_CHOREOGRAPHER_H_
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -45,6 +46,7 @@
 #include "body/body_model.h"
 #include "data/program_grasp.h"
 #include "data/program_rig.h"
+#include "data/windows.h"
 #include "io/motion.h"
 
 namespace imos::data {
@@ -85,6 +87,9 @@ struct ChoreographerOptions {
   double table_edge = 0.20;    ///< z of the table's front edge, metres
 };
 
+/// How many of a take's first frames to solve, given its whole contact track.
+using FramesToSolve = std::function<int(const ContactTrack& contact)>;
+
 /// What one take did, besides the motion (for reports and tests).
 struct TakeInfo {
   std::string hand;            ///< "left", "right" or "both"
@@ -101,6 +106,11 @@ class Choreographer {
   /// One sequence: a Motion at options.fps with subject, gender, seed (take_seed) and labels.
   /// Throws std::invalid_argument for an unknown subject, object or intent.
   Motion make(const TakeSpec& spec, TakeInfo* info = nullptr) const;
+  /// The first frames of make(spec): as many as `frames_to_solve` asks for (clamped to the
+  /// take's F), once the timeline gives the take's contact track and before any frame is
+  /// solved. A frame is solved from the ones before it, so they have make(spec)'s values; when
+  /// only the start of a take is needed (synthesis's initial state), the rest is not solved.
+  Motion make(const TakeSpec& spec, const FramesToSolve& frames_to_solve, TakeInfo* info = nullptr) const;
 
   const BodyRig& rig(const std::string& subject) const;
   /// The rig of an arbitrary shape (cached by value; synthesis with the user's betas).

@@ -1,8 +1,10 @@
 #include "data/windows.h"
 
 #include <algorithm>
+#include <cassert>
 
 #include "body/forward.h"
+#include "data/choreographer.h"
 #include "io/npz.h"
 #include "math/rotation.h"
 #include "objects/catalog.h"
@@ -32,10 +34,14 @@ const std::vector<std::string>& imos_object_list() {
 }
 
 KeyFrames select_key_frames(const Motion& m, int key_frames) {
+  return m.contact.rows() == m.num_frames() ? select_key_frames(m.contact, key_frames) : KeyFrames{};
+}
+
+KeyFrames select_key_frames(const ContactTrack& contact, int key_frames) {
   KeyFrames k;
-  const int F = m.num_frames();
-  for (int f = 0; f < F && m.contact.rows() == F; ++f) {
-    if (m.contact(f, 0) || m.contact(f, 1)) {
+  const int F = static_cast<int>(contact.rows());
+  for (int f = 0; f < F; ++f) {
+    if (contact(f, 0) || contact(f, 1)) {
       if (k.first < 0) k.first = f;
       k.last = f;
     }
@@ -51,19 +57,20 @@ KeyFrames select_key_frames(const Motion& m, int key_frames) {
   return k;
 }
 
-WindowResult make_window(const Motion& m, const body::BodyModel& model, const std::string& name, int T) {
-  WindowResult r;
-  const KeyFrames k = select_key_frames(m);
-  if (k.first < 0) {
-    r.reason = "no hand contact";
-    return r;
-  }
-  if (static_cast<int>(k.frames.size()) < T) {
-    r.reason = "contact interval of " + std::to_string(k.last - k.first + 1) + " frames gives " +
-               std::to_string(k.frames.size()) + " key frames, fewer than " + std::to_string(T);
-    return r;
-  }
-  Window& w = r.window;
+namespace {
+
+// Why key frames give no window of T frames (empty when they give one).
+std::string rejection(const KeyFrames& k, int T) {
+  if (k.first < 0) return "no hand contact";
+  if (static_cast<int>(k.frames.size()) < T)
+    return "contact interval of " + std::to_string(k.last - k.first + 1) + " frames gives " +
+           std::to_string(k.frames.size()) + " key frames, fewer than " + std::to_string(T);
+  return "";
+}
+
+// The window's first T frames at key frames k; m holds the frames up to k.frames[T - 1].
+Window cut_window(const Motion& m, const KeyFrames& k, const body::BodyModel& model, const std::string& name, int T) {
+  Window w;
   w.sequence = name;
   w.subject = m.subject;
   w.gender = m.gender;
@@ -101,6 +108,34 @@ WindowResult make_window(const Motion& m, const body::BodyModel& model, const st
   body::ForwardOptions fo;
   fo.compute_vertices = false;
   w.joints = body::forward(model, poses, w.transl, m.betas, fo).joints;
+  return w;
+}
+
+}  // namespace
+
+WindowResult make_window(const Motion& m, const body::BodyModel& model, const std::string& name, int T) {
+  WindowResult r;
+  const KeyFrames k = select_key_frames(m);
+  r.reason = rejection(k, T);
+  if (!r.reason.empty()) return r;
+  r.window = cut_window(m, k, model, name, T);
+  r.ok = true;
+  return r;
+}
+
+WindowResult make_window(const Choreographer& choreographer, const TakeSpec& spec, int rows) {
+  assert(rows >= 1 && rows <= kWindowFrames);
+  WindowResult r;
+  KeyFrames k;
+  // The key frames come from the contact track, before any frame is solved: solve up to the
+  // last one the rows need (none when the take has no window).
+  const Motion head = choreographer.make(spec, [&](const ContactTrack& contact) {
+    k = select_key_frames(contact);
+    r.reason = rejection(k, kWindowFrames);
+    return r.reason.empty() ? k.frames[rows - 1] + 1 : 0;
+  });
+  if (!r.reason.empty()) return r;
+  r.window = cut_window(head, k, choreographer.model(), sequence_name(spec), rows);
   r.ok = true;
   return r;
 }

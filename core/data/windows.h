@@ -35,6 +35,9 @@
 
 namespace imos::data {
 
+class Choreographer;
+struct TakeSpec;
+
 constexpr int kKeyFrames = 20;     ///< key frames sampled over the contact interval (IMoS)
 constexpr int kWindowFrames = 15;  ///< T: key frames used
 constexpr int kPastFrames = 4;     ///< k: autoregressive context
@@ -47,8 +50,13 @@ struct KeyFrames {
   std::vector<int> frames;    ///< up to kKeyFrames frame numbers
 };
 
+/// Per-frame hand contact (F,2) uint8 [left, right], as Motion::contact.
+using ContactTrack = decltype(Motion::contact);
+
 /// IMoS's temporal sampling (header comment, steps 1-2).
 KeyFrames select_key_frames(const Motion& m, int key_frames = kKeyFrames);
+/// \overload from the contact track alone.
+KeyFrames select_key_frames(const ContactTrack& contact, int key_frames = kKeyFrames);
 
 /// One training window of T frames.
 struct Window {
@@ -79,6 +87,11 @@ struct WindowResult {
 /// Builds the window of one sequence. `name` labels it (the file stem).
 WindowResult make_window(const Motion& m, const body::BodyModel& model, const std::string& name,
                          int frames = kWindowFrames);
+/// The first `rows` (1..T) frames of the window of a choreographer take:
+/// make_window(choreographer.make(spec), choreographer.model(), sequence_name(spec)) cut to
+/// `rows`, with the same values and the same reason when there is no window, but solving only
+/// the take's frames up to key frame rows - 1 (synthesis seeds from k = 4 of them).
+WindowResult make_window(const Choreographer& choreographer, const TakeSpec& spec, int rows = kWindowFrames);
 
 /// IMoS's object_list (54 names, one-hot order; imos-method.md §1.12).
 const std::vector<std::string>& imos_object_list();

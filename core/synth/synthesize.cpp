@@ -152,8 +152,7 @@ std::vector<Motion> Synthesizer::run(const SynthRequest& rq, SynthTimings* timin
         spec.take = static_cast<int>(std::abs(s / 8)) + 1;
         spec.seed = kDatasetSeed;
         spec.betas = betas;
-        const Motion take = impl_->choreographer->make(spec);
-        data::WindowResult wr = data::make_window(take, impl_->body, data::sequence_name(spec));
+        data::WindowResult wr = data::make_window(*impl_->choreographer, spec, kPast);
         if (!wr.ok) throw std::runtime_error("the initial state take " + data::sequence_name(spec) + " gave no window: " + wr.reason);
         SeedState& st = seeds[k];
         st.window = std::move(wr.window);

@@ -249,6 +249,34 @@ TEST(Takes, DeterministicFromTheSeed) {
   EXPECT_TRUE(a.num_frames() != c.num_frames() || a.poses != c.poses);
 }
 
+TEST(Takes, TheStartOfATakeHasTheWholeTakesValues) {
+  const Choreographer& ch = choreographer();
+  // One hand (left-handed s8), both hands, and a hand-over whose second hand plans mid-take.
+  for (const TakeSpec& spec : {TakeSpec{"s8", "phone", "call", 1, 0}, TakeSpec{"s2", "binoculars", "see", 1, 0},
+                               TakeSpec{"s4", "camera", "offhand", 1, 0}}) {
+    const Motion whole = ch.make(spec);
+    const int n = whole.num_frames() * 2 / 3;
+    ContactTrack planned;
+    const Motion start = ch.make(spec, [&](const ContactTrack& c) {
+      planned = c;
+      return n;
+    });
+    EXPECT_EQ(planned, whole.contact) << sequence_name(spec);  // the timeline's contact is the solved one
+    ASSERT_EQ(start.num_frames(), n);
+    EXPECT_EQ(start.poses, whole.poses.topRows(n)) << sequence_name(spec);
+    EXPECT_EQ(start.transl, whole.transl.topRows(n));
+    EXPECT_EQ(start.object_rotation, whole.object_rotation.topRows(n));
+    EXPECT_EQ(start.object_translation, whole.object_translation.topRows(n));
+    EXPECT_EQ(start.contact, whole.contact.topRows(n));
+    EXPECT_EQ(start.betas, whole.betas);
+    EXPECT_EQ(start.seed, whole.seed);
+    EXPECT_EQ(start.fps, whole.fps);
+  }
+  // More frames than the take has: the whole take.
+  const TakeSpec spec{"s2", "cup", "drink", 1, 0};
+  EXPECT_EQ(ch.make(spec, [](const ContactTrack& c) { return static_cast<int>(c.rows()) + 100; }).poses, ch.make(spec).poses);
+}
+
 TEST(Takes, UnknownNamesThrow) {
   EXPECT_THROW(choreographer().make({"s2", "cup", "juggle", 1, 0}), std::invalid_argument);
   EXPECT_THROW(choreographer().make({"s2", "anvil", "drink", 1, 0}), std::invalid_argument);

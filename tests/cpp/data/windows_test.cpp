@@ -7,6 +7,7 @@
 
 #include "body/body_model.h"
 #include "body/forward.h"
+#include "data/choreographer.h"
 #include "data/windows.h"
 #include "io/npz.h"
 #include "math/rotation.h"
@@ -138,6 +139,77 @@ TEST(Windows, StackedFileHasTheDocumentedKeysAndShapes) {
   EXPECT_EQ(io::Npz::load(path).at("rot6d").shape, (std::vector<int64_t>{0, T, 55, 6}));
   std::filesystem::remove(path);
 }
+
+// ---- the window of a choreographer take, solved only as far as its rows need ----------------
+
+struct TakeCase {
+  const char* subject;
+  const char* object;
+  const char* intent;
+  int take;
+  float betas0;  // 0: zero betas, else a shape scaled from it (synthesis seeds with the user's)
+};
+
+class TakeWindows : public ::testing::TestWithParam<TakeCase> {
+ protected:
+  // Synthesis's initial-state choreographer: 30 fps.
+  static const Choreographer& choreographer() {
+    static const Choreographer c(default_body(), [] {
+      ChoreographerOptions o;
+      o.fps = 30;
+      return o;
+    }());
+    return c;
+  }
+  static TakeSpec spec_of(const TakeCase& c) {
+    TakeSpec s;
+    s.subject = c.subject, s.object = c.object, s.intent = c.intent, s.take = c.take;
+    s.betas = Eigen::VectorXf::Zero(kNumBetas);
+    for (int i = 0; i < kNumBetas; ++i) s.betas(i) = c.betas0 * std::cos(1.7f * i);
+    return s;
+  }
+};
+
+TEST_P(TakeWindows, FirstRowsEqualTheWindowOfTheWholeTake) {
+  const Choreographer& ch = choreographer();
+  const TakeSpec spec = spec_of(GetParam());
+  const WindowResult full = make_window(ch.make(spec), default_body(), sequence_name(spec));
+  ASSERT_TRUE(full.ok) << full.reason;
+  for (int rows : {kPastFrames, kWindowFrames}) {
+    const WindowResult head = make_window(ch, spec, rows);
+    ASSERT_TRUE(head.ok) << head.reason;
+    const Window &a = head.window, &b = full.window;
+    EXPECT_EQ(a.sequence, b.sequence);
+    EXPECT_EQ(a.subject, b.subject);
+    EXPECT_EQ(a.gender, b.gender);
+    EXPECT_EQ(a.intent_index, b.intent_index);
+    EXPECT_EQ(a.object_index, b.object_index);
+    EXPECT_EQ(a.object_index_imos, b.object_index_imos);
+    EXPECT_EQ(a.frames, std::vector<int>(b.frames.begin(), b.frames.begin() + rows));
+    EXPECT_EQ(a.fps, b.fps);
+    EXPECT_EQ(a.origin, b.origin);
+    EXPECT_EQ(a.betas, b.betas);
+    // Bit for bit, not just to float precision: the same frames solved by the same code.
+    EXPECT_EQ(a.rot6d, b.rot6d.topRows(rows));
+    EXPECT_EQ(a.transl, b.transl.topRows(rows));
+    EXPECT_EQ(a.object_transl, b.object_transl.topRows(rows));
+    EXPECT_EQ(a.object_rot6d, b.object_rot6d.topRows(rows));
+    EXPECT_EQ(a.contact, b.contact.topRows(rows));
+    EXPECT_EQ(a.joints, b.joints.topRows(rows));
+  }
+}
+
+// Right- and left-handed subjects (s4 and s8 mostly use the left hand), one hand, both hands
+// (camera, binoculars), a hand-over (offhand), later takes and non-zero shapes.
+INSTANTIATE_TEST_SUITE_P(Synthesis, TakeWindows,
+                         ::testing::Values(TakeCase{"s2", "cup", "drink", 1, 0}, TakeCase{"s4", "camera", "takepicture", 1, 0},
+                                           TakeCase{"s8", "mug", "pass", 2, 0.8f}, TakeCase{"s5", "phone", "call", 1, 0},
+                                           TakeCase{"s4", "apple", "eat", 3, -0.6f}, TakeCase{"s3", "camera", "offhand", 1, 0},
+                                           TakeCase{"s8", "binoculars", "lift", 1, 0.5f}, TakeCase{"s9", "mug", "lift", 2, 0}),
+                         [](const auto& info) {
+                           return std::string(info.param.subject) + "_" + info.param.object + "_" + info.param.intent + "_" +
+                                  std::to_string(info.param.take) + (info.param.betas0 != 0 ? "_betas" : "");
+                         });
 
 }  // namespace
 }  // namespace imos::data
