@@ -3,6 +3,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <random>
 #include <stdexcept>
 
@@ -95,8 +96,17 @@ struct Synthesizer::Impl {
 Synthesizer::Synthesizer(const std::string& model_path, const std::string& body_path) : impl_(new Impl) {
   impl_->model_path = model_path.empty() ? default_model_path() : model_path;
   impl_->body_path = body_path.empty() ? body::default_body_path() : body_path;
-  impl_->body = body::load_body_model(impl_->body_path);
-  impl_->net = std::make_unique<net::Network>(net::read_checkpoint(impl_->model_path));
+  // The model file (20 MB) and the body file are read at the same time: reading either is
+  // mostly page faults and copies, one core each.
+  std::future<net::Checkpoint> checkpoint =
+      std::async(std::launch::async, [path = impl_->model_path] { return net::read_checkpoint(path); });
+  try {
+    impl_->body = body::load_body_model(impl_->body_path);
+  } catch (...) {
+    checkpoint.wait();
+    throw;
+  }
+  impl_->net = std::make_unique<net::Network>(checkpoint.get());
   // The initial state only needs the first 4 key frames of a take: 30 fps keeps the key-frame
   // spacing of the 120 fps training data within a frame and costs a quarter of the solves.
   data::ChoreographerOptions co;
