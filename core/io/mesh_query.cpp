@@ -1,12 +1,16 @@
 #include "io/mesh_query.h"
 
 #include <algorithm>
+#include <atomic>
+#include <cassert>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <numeric>
 #include <stdexcept>
 #include <string>
-#include <unordered_map>
+#include <utility>
+#include <vector>
 
 #include "math/parallel_for.h"
 
@@ -17,6 +21,8 @@ using Vec3 = Eigen::Vector3d;
 constexpr int kLeafSize = 4;
 // Below this many query points the batched forms run on the calling thread.
 constexpr int64_t kMinChunk = 256;
+// Below this many faces (or vertices) per thread the index is built on the calling thread.
+constexpr int64_t kMinBuildChunk = 4096;
 
 // Closest point on triangle (a, b, c) to p, with the feature it lies on and its barycentric
 // coordinates: the Voronoi regions of Ericson, "Real-Time Collision Detection", 5.1.5.
@@ -108,13 +114,14 @@ bool ray_meets_box(const Vec3& o, const Vec3& d, const Eigen::AlignedBox3d& box,
   return true;
 }
 
-uint64_t edge_key(int32_t u, int32_t v) {
-  return (static_cast<uint64_t>(static_cast<uint32_t>(u)) << 32) | static_cast<uint32_t>(v);
-}
+// Nodes of the tree over n triangles. build() splits a range at its middle down to kLeafSize,
+// so the tree's shape depends on n alone and each subtree takes one contiguous block of nodes
+// in preorder: its two halves can be built at the same time, each into its own block.
+int tree_size(int n) { return n <= kLeafSize ? 1 : 1 + tree_size(n / 2) + tree_size(n - n / 2); }
 
 }  // namespace
 
-MeshQuery::MeshQuery(const TriMesh& mesh) : F_(mesh.F) {
+MeshQuery::MeshQuery(const TriMesh& mesh) {
   const Eigen::Index nf = mesh.F.rows(), nv = mesh.V.rows();
   if (nf == 0) throw std::invalid_argument("MeshQuery: the mesh has no triangle");
   for (Eigen::Index f = 0; f < nf; ++f) {
@@ -126,80 +133,153 @@ MeshQuery::MeshQuery(const TriMesh& mesh) : F_(mesh.F) {
       }
     }
   }
+
+  corner_vertex_.assign(mesh.F.data(), mesh.F.data() + mesh.F.size());  // row-major: 3 f + k
+
+  // Per face, in parallel: corners, centroid and unit normal, and the box of the corners of each
+  // run of faces.
   tri_.resize(nf);
   face_normal_.resize(nf);
-  vertex_normal_.assign(nv, Vec3::Zero());
-  std::vector<Vec3> centroid(nf);
-  for (Eigen::Index f = 0; f < nf; ++f) {
-    Triangle& t = tri_[f];
-    t.a = mesh.V.row(mesh.F(f, 0)).cast<double>().transpose();
-    t.b = mesh.V.row(mesh.F(f, 1)).cast<double>().transpose();
-    t.c = mesh.V.row(mesh.F(f, 2)).cast<double>().transpose();
-    centroid[f] = (t.a + t.b + t.c) / 3.0;
-    const Vec3 n = (t.b - t.a).cross(t.c - t.a);
-    volume_ += t.a.dot(t.b.cross(t.c)) / 6.0;
-    const double len = n.norm();
-    face_normal_[f] = len > 0 ? Vec3(n / len) : Vec3::Zero();
-    vertex_normal_[mesh.F(f, 0)] += corner_angle(t.a, t.b, t.c) * face_normal_[f];
-    vertex_normal_[mesh.F(f, 1)] += corner_angle(t.b, t.c, t.a) * face_normal_[f];
-    vertex_normal_[mesh.F(f, 2)] += corner_angle(t.c, t.a, t.b) * face_normal_[f];
-  }
+  Array<BuildItem> items(nf);
+  std::mutex mutex;
+  std::vector<std::pair<int64_t, Eigen::AlignedBox3d>> run_boxes;  // (first face, box)
+  math::parallel_for(
+      nf,
+      [&](int64_t b, int64_t e) {
+        Eigen::AlignedBox3d box;
+        for (int64_t f = b; f < e; ++f) {
+          Triangle& t = tri_[f];
+          t.a = mesh.V.row(mesh.F(f, 0)).cast<double>().transpose();
+          t.b = mesh.V.row(mesh.F(f, 1)).cast<double>().transpose();
+          t.c = mesh.V.row(mesh.F(f, 2)).cast<double>().transpose();
+          items[f] = {(t.a + t.b + t.c) / 3.0, static_cast<int>(f)};
+          const Vec3 n = (t.b - t.a).cross(t.c - t.a);
+          const double len = n.norm();
+          face_normal_[f] = len > 0 ? Vec3(n / len) : Vec3::Zero();
+          box.extend(t.a).extend(t.b).extend(t.c);
+        }
+        std::lock_guard<std::mutex> lock(mutex);
+        run_boxes.emplace_back(b, box);
+      },
+      kMinBuildChunk);
+  for (const Triangle& t : tri_) volume_ += t.a.dot(t.b.cross(t.c)) / 6.0;
 
-  // Edge pseudo-normals and the closedness test from the directed edges.
-  std::unordered_map<uint64_t, int> directed;  // (u, v) -> face, or -1 when it repeats
-  directed.reserve(3 * nf);
-  for (Eigen::Index f = 0; f < nf; ++f) {
-    for (int k = 0; k < 3; ++k) {
-      auto [it, fresh] = directed.emplace(edge_key(F_(f, k), F_(f, (k + 1) % 3)), int(f));
-      if (!fresh) it->second = -1;
+  // Edge h = 3 f + k runs from corner k of face f to corner k + 1. Sorted by their start vertex
+  // (a counting sort, stable), the edges leaving u, which are also u's corners, sit together in
+  // face order, each with its end vertex.
+  const auto tail = [this](int64_t h) { return corner_vertex_[h]; };
+  const auto head = [this](int64_t h) { return corner_vertex_[h - h % 3 + (h % 3 + 1) % 3]; };
+  Array<int32_t> first_out(nv + 1, 0);  // edges leaving u: slots first_out[u] .. first_out[u + 1]
+  for (int64_t h = 0; h < 3 * nf; ++h) ++first_out[tail(h) + 1];
+  std::partial_sum(first_out.begin(), first_out.end(), first_out.begin());
+  Array<int32_t> out_edge(3 * nf), out_head(3 * nf);  // per slot: h, and the vertex it ends at
+  {
+    Array<int32_t> next(first_out.begin(), first_out.end() - 1);
+    for (int64_t h = 0; h < 3 * nf; ++h) {
+      const int32_t slot = next[tail(h)]++;
+      out_edge[slot] = static_cast<int32_t>(h);
+      out_head[slot] = head(h);
     }
   }
-  closed_ = true;
-  edge_normal_.resize(3 * nf);
-  for (Eigen::Index f = 0; f < nf; ++f) {
-    for (int k = 0; k < 3; ++k) {
-      const int32_t u = F_(f, k), v = F_(f, (k + 1) % 3);
-      const auto self = directed.find(edge_key(u, v));
-      const auto twin = directed.find(edge_key(v, u));
-      if (self->second < 0 || twin == directed.end() || twin->second < 0) {
-        closed_ = false;
-        edge_normal_[3 * f + k] = face_normal_[f];
-      } else {
-        edge_normal_[3 * f + k] = face_normal_[f] + face_normal_[twin->second];
-      }
-    }
-  }
 
+  // Per vertex u, in parallel: its angle-weighted normal, summed over its corners in face order
+  // (the order of a sum over the faces, whatever the thread count), and the twins of the edges
+  // leaving it, for the edge pseudo-normals and the closedness test.
+  vertex_normal_.resize(nv);
+  twin_face_.resize(3 * nf);
+  std::atomic<bool> closed{true};
+  math::parallel_for(
+      nv,
+      [&](int64_t b, int64_t e) {
+        bool all_paired = true;
+        for (int64_t u = b; u < e; ++u) {
+          Vec3 normal = Vec3::Zero();
+          for (int32_t i = first_out[u]; i < first_out[u + 1]; ++i) {
+            const int32_t h = out_edge[i], v = out_head[i];
+            const Triangle& t = tri_[h / 3];
+            const double angle = h % 3 == 0   ? corner_angle(t.a, t.b, t.c)
+                                 : h % 3 == 1 ? corner_angle(t.b, t.c, t.a)
+                                              : corner_angle(t.c, t.a, t.b);
+            normal += angle * face_normal_[h / 3];
+            int same = 0, twins = 0, twin = -1;
+            for (int32_t j = first_out[u]; j < first_out[u + 1]; ++j) same += out_head[j] == v;
+            for (int32_t j = first_out[v]; j < first_out[v + 1]; ++j) {
+              if (out_head[j] == u) ++twins, twin = out_edge[j] / 3;
+            }
+            // An edge that repeats, or whose twin is missing or repeats, is not shared by
+            // exactly two faces: the mesh is open there and the edge takes its face's normal.
+            const bool paired = same == 1 && twins == 1;
+            twin_face_[h] = paired ? twin : -1;
+            all_paired = all_paired && paired;
+          }
+          vertex_normal_[u] = normal;
+        }
+        if (!all_paired) closed = false;
+      },
+      kMinBuildChunk);
+  closed_ = closed;
+
+  nodes_.resize(tree_size(static_cast<int>(nf)));
+  // Up to num_threads() subtrees are built at the same time.
+  int parallel_depth = 0;
+  while ((2 << parallel_depth) <= math::num_threads()) ++parallel_depth;
+  build(0, 0, static_cast<int>(nf), items.data(), parallel_depth);
   order_.resize(nf);
-  std::iota(order_.begin(), order_.end(), 0);
-  nodes_.reserve(2 * nf / kLeafSize + 2);
-  build(0, static_cast<int>(nf), centroid);
+  for (Eigen::Index i = 0; i < nf; ++i) order_[i] = items[i].face;
+  // build() merges the children's boxes: min and max are exact, so a node gets the box of its
+  // corners, up to the sign of a zero bound, which no distance or ray test can tell. The root's
+  // is public (bounds()): it is the box of the corners taken in face order, to the last bit
+  // (merging the runs' boxes in order keeps the first of equal bounds, as one pass would).
+  std::sort(run_boxes.begin(), run_boxes.end(),
+            [](const auto& x, const auto& y) { return x.first < y.first; });
+  Eigen::AlignedBox3d& root = nodes_.front().box;
+  root.setEmpty();
+  for (const auto& run : run_boxes) root.extend(run.second);
 }
 
-int MeshQuery::build(int begin, int end, const std::vector<Vec3>& centroid) {
-  const int id = static_cast<int>(nodes_.size());
-  nodes_.emplace_back();
-  Eigen::AlignedBox3d box, cbox;
-  for (int i = begin; i < end; ++i) {
-    const Triangle& t = tri_[order_[i]];
-    box.extend(t.a).extend(t.b).extend(t.c);
-    cbox.extend(centroid[order_[i]]);
+int MeshQuery::build(int id, int begin, int end, BuildItem* items, int parallel_depth) {
+  Node& node = nodes_[id];
+  node.begin = begin;
+  node.end = end;
+  if (end - begin <= kLeafSize) {
+    for (int i = begin; i < end; ++i) {
+      const Triangle& t = tri_[items[i].face];
+      node.box.extend(t.a).extend(t.b).extend(t.c);
+    }
+    return id + 1;
   }
-  nodes_[id].box = box;
-  nodes_[id].begin = begin;
-  nodes_[id].end = end;
-  if (end - begin <= kLeafSize) return id;
-  // Median split on the longest axis of the centroids' box.
+  Eigen::AlignedBox3d cbox;
+  for (int i = begin; i < end; ++i) cbox.extend(items[i].centroid);
+  // Median split on the longest axis of the centroids' box. The items carry their centroids,
+  // so the partition reads them in order, not scattered over the mesh.
   int axis;
   cbox.sizes().maxCoeff(&axis);
   const int mid = (begin + end) / 2;
-  std::nth_element(order_.begin() + begin, order_.begin() + mid, order_.begin() + end,
-                   [&](int x, int y) { return centroid[x][axis] < centroid[y][axis]; });
-  const int l = build(begin, mid, centroid);
-  const int r = build(mid, end, centroid);
-  nodes_[id].left = l;
-  nodes_[id].right = r;
-  return id;
+  std::nth_element(items + begin, items + mid, items + end,
+                   [axis](const BuildItem& x, const BuildItem& y) {
+                     return x.centroid[axis] < y.centroid[axis];
+                   });
+  node.left = id + 1;
+  int next = 0;
+  if (parallel_depth <= 0 || end - begin < 2 * kMinBuildChunk) {
+    node.right = build(node.left, begin, mid, items, 0);
+    next = build(node.right, mid, end, items, 0);
+  } else {
+    node.right = id + 1 + tree_size(mid - begin);
+    math::parallel_for(2, [&](int64_t b, int64_t e) {
+      for (int64_t child = b; child < e; ++child) {
+        if (child == 0) {
+          [[maybe_unused]] const int after_left =
+              build(node.left, begin, mid, items, parallel_depth - 1);
+          assert(after_left == node.right);
+        } else {
+          next = build(node.right, mid, end, items, parallel_depth - 1);
+        }
+      }
+    });
+  }
+  node.box = nodes_[node.left].box.merged(nodes_[node.right].box);
+  return next;
 }
 
 void MeshQuery::query(int id, const Vec3& p, Hit* best) const {
@@ -257,15 +337,20 @@ MeshQuery::Hit MeshQuery::closest(const Vec3& p) const {
 Eigen::Vector3d MeshQuery::pseudo_normal(const Hit& hit) const {
   const int f = hit.face;
   switch (hit.feature) {
-    case Feature::kV0: return vertex_normal_[F_(f, 0)];
-    case Feature::kV1: return vertex_normal_[F_(f, 1)];
-    case Feature::kV2: return vertex_normal_[F_(f, 2)];
-    case Feature::kE01: return edge_normal_[3 * f + 0];
-    case Feature::kE12: return edge_normal_[3 * f + 1];
-    case Feature::kE20: return edge_normal_[3 * f + 2];
+    case Feature::kV0: return vertex_normal_[corner_vertex_[3 * f + 0]];
+    case Feature::kV1: return vertex_normal_[corner_vertex_[3 * f + 1]];
+    case Feature::kV2: return vertex_normal_[corner_vertex_[3 * f + 2]];
+    case Feature::kE01: return edge_normal(f, 0);
+    case Feature::kE12: return edge_normal(f, 1);
+    case Feature::kE20: return edge_normal(f, 2);
     case Feature::kFace: break;
   }
   return face_normal_[f];
+}
+
+Eigen::Vector3d MeshQuery::edge_normal(int f, int k) const {
+  const int twin = twin_face_[3 * f + k];
+  return twin < 0 ? face_normal_[f] : Vec3(face_normal_[f] + face_normal_[twin]);
 }
 
 double MeshQuery::distance(const Vec3& p, Vec3* closest_point, int* face) const {

@@ -5,7 +5,10 @@
 //
 // A MeshQuery owns a copy of the mesh (positions as double) and a bounding-volume hierarchy over
 // its triangles: building costs O(#F log #F), a query O(log #F) on average. Queries are const and
-// thread-safe; the batched forms run in parallel over the points (math::parallel_for).
+// thread-safe; the batched forms run in parallel over the points (math::parallel_for). The build
+// runs in parallel too (per face, per vertex, and the tree's two halves), on arrays that live on
+// huge pages (io/detail/huge_page_allocator.h): ~30 ms for 116k faces on two cores. It gives the
+// same index whatever the thread count, so every answer is the same to the last bit.
 //
 // Sign: angle-weighted pseudo-normals (Baerentzen and Aanaes, "Signed distance computation using
 // the angle weighted pseudonormal", IEEE TVCG 11(3), 2005). The sign at p is the sign of
@@ -25,6 +28,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "io/detail/huge_page_allocator.h"
 #include "io/mesh.h"
 #include "math/types.h"
 
@@ -86,6 +90,9 @@ class MeshQuery {
   int num_faces() const { return static_cast<int>(tri_.size()); }
 
  private:
+  // The index's arrays are filled once, right after allocation: huge pages make that cheap.
+  template <class T>
+  using Array = std::vector<T, detail::HugePageAllocator<T>>;
   // Where on a triangle the closest point lies: a vertex, an edge or the interior.
   enum class Feature : uint8_t { kV0, kV1, kV2, kE01, kE12, kE20, kFace };
   struct Hit {
@@ -104,21 +111,33 @@ class MeshQuery {
     int left = -1, right = -1;  // children (inner nodes)
   };
 
-  int build(int begin, int end, const std::vector<Eigen::Vector3d>& centroid);
+  // A triangle while the tree is built: its centroid, and its index in the mesh.
+  struct BuildItem {
+    Eigen::Vector3d centroid;
+    int face;
+  };
+  // Fills node `id` and its subtree over items[begin, end), which it reorders; the top
+  // `parallel_depth` levels build their two halves on two threads. Returns the node after the
+  // subtree.
+  int build(int id, int begin, int end, BuildItem* items, int parallel_depth);
   void query(int node, const Eigen::Vector3d& p, Hit* best) const;
   void ray_query(int node, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double* best) const;
   Hit closest(const Eigen::Vector3d& p) const;
   Eigen::Vector3d pseudo_normal(const Hit& hit) const;
+  Eigen::Vector3d edge_normal(int f, int k) const;
 
-  std::vector<Triangle> tri_;
-  std::vector<int> order_;
-  std::vector<Node> nodes_;
-  // Pseudo-normals: per face (unit), per vertex (angle-weighted), per face edge (sum of the
-  // two adjacent face normals; edge k of face f joins corners k and k+1).
-  std::vector<Eigen::Vector3d> face_normal_;
-  std::vector<Eigen::Vector3d> vertex_normal_;
-  std::vector<Eigen::Vector3d> edge_normal_;  // 3 per face
-  Eigen::Matrix<int32_t, Eigen::Dynamic, 3, Eigen::RowMajor> F_;
+  Array<Triangle> tri_;
+  Array<int> order_;
+  Array<Node> nodes_;  // preorder: a node's left child follows it
+  // Pseudo-normals: per face (unit), per vertex (angle-weighted); an edge's is the sum of its
+  // two faces' normals (edge_normal()).
+  Array<Eigen::Vector3d> face_normal_;
+  Array<Eigen::Vector3d> vertex_normal_;
+  // #F by 3: the face across edge k of face f (corner k to k+1), at 3 f + k; -1 where the edge
+  // is not shared by exactly two faces in opposite directions.
+  Array<int32_t> twin_face_;
+  // #F by 3: the vertex at corner k of face f, at 3 f + k (where edge 3 f + k starts).
+  Array<int32_t> corner_vertex_;
   bool closed_ = false;
   double volume_ = 0;
 };

@@ -1,13 +1,19 @@
 // Tests for io/mesh_query.h: closest points and signed distances against analytic shapes (a
-// sphere, a cube) and against brute force over a random triangle soup.
+// sphere, a cube), against brute force over a random triangle soup and damaged meshes, and
+// golden hashes of every answer, so that a faster build cannot change a single bit.
 #include "io/mesh_query.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <map>
 #include <random>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 namespace imos::io {
 namespace {
@@ -251,6 +257,212 @@ TEST(MeshQuery, RejectsEmptyMeshAndBadIndices) {
   TriMesh bad = unit_cube();
   bad.F(3, 1) = 8;
   EXPECT_THROW(MeshQuery{bad}, std::invalid_argument);
+}
+
+// ---- golden values: every answer of a query, to the last bit -------------------------------
+
+// Doubles in [lo, hi) from a std::mt19937, whose output the standard fixes (the library's
+// distributions are implementation-defined), so that the golden hashes are portable.
+double uniform(std::mt19937& rng, double lo, double hi) {
+  return lo + (hi - lo) * (rng() / 4294967296.0);
+}
+
+// An octahedron subdivided `levels` times and pushed out to radius 1 +- `bumps` (sqrt only):
+// closed and counter-clockwise seen from outside, 8 * 4^levels faces.
+TriMesh bumpy_sphere(int levels, double bumps, std::mt19937& rng) {
+  std::vector<Eigen::Vector3d> v = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},
+                                    {0, -1, 0}, {0, 0, 1},  {0, 0, -1}};
+  std::vector<Eigen::Vector3i> f = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4},
+                                    {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  for (int l = 0; l < levels; ++l) {
+    std::map<std::pair<int, int>, int> mid;
+    auto midpoint = [&](int a, int b) {
+      const auto key = std::minmax(a, b);
+      auto [it, fresh] = mid.emplace(key, static_cast<int>(v.size()));
+      if (fresh) v.push_back(0.5 * (v[a] + v[b]));
+      return it->second;
+    };
+    std::vector<Eigen::Vector3i> g;
+    for (const auto& t : f) {
+      const int ab = midpoint(t[0], t[1]), bc = midpoint(t[1], t[2]), ca = midpoint(t[2], t[0]);
+      g.insert(g.end(), {{t[0], ab, ca}, {ab, t[1], bc}, {ca, bc, t[2]}, {ab, bc, ca}});
+    }
+    f = g;
+  }
+  TriMesh m;
+  m.V.resize(static_cast<Eigen::Index>(v.size()), 3);
+  for (size_t i = 0; i < v.size(); ++i) {
+    m.V.row(i) = (v[i] / v[i].norm() * (1 + uniform(rng, -bumps, bumps))).cast<float>().transpose();
+  }
+  m.F.resize(static_cast<Eigen::Index>(f.size()), 3);
+  for (size_t i = 0; i < f.size(); ++i) m.F.row(i) = f[i].transpose();
+  return m;
+}
+
+// FNV-1a, 64 bit, over the bytes of values.
+struct Fnv {
+  uint64_t h = 1469598103934665603ull;
+  void add(const void* p, size_t n) {
+    const auto* bytes = static_cast<const unsigned char*>(p);
+    for (size_t i = 0; i < n; ++i) h = (h ^ bytes[i]) * 1099511628211ull;
+  }
+  template <class T>
+  void add(const T& x) { add(&x, sizeof(T)); }
+};
+
+// A hash of every answer of a query over `m` at points around, near and on it: closedness,
+// volume, bounds, distances with closest points and faces, signed distances, ray hits and the
+// batched forms.
+template <class Query>
+uint64_t answers_hash(const TriMesh& m, std::mt19937& rng) {
+  const Query q(m);
+  Fnv h;
+  h.add(q.closed());
+  h.add(q.volume());
+  h.add(q.bounds().min());
+  h.add(q.bounds().max());
+  const int n = 1200;
+  RowMatrixX3f P(n, 3);
+  for (int i = 0; i < n; ++i) {
+    // One draw per statement: the order of arguments' evaluation is unspecified.
+    const int va = rng() % m.V.rows();
+    const int vb = m.F(rng() % m.F.rows(), 0);
+    Eigen::Vector3d jitter;
+    for (int k = 0; k < 3; ++k) jitter[k] = uniform(rng, -1, 1);
+    const Eigen::Vector3d a = m.V.row(va).cast<double>().transpose();
+    const Eigen::Vector3d b = m.V.row(vb).cast<double>().transpose();
+    Eigen::Vector3d p;
+    switch (i % 4) {
+      case 0: p = 1.6 * jitter; break;            // around
+      case 1: p = a + 0.01 * jitter; break;       // near a vertex
+      case 2: p = 0.5 * (a + b) + 0.001 * jitter; break;
+      default: p = a; break;                      // on a vertex
+    }
+    P.row(i) = p.cast<float>().transpose();
+    Eigen::Vector3d c;
+    int face = -1;
+    h.add(q.distance(p, &c, &face));
+    h.add(c);
+    h.add(face);
+    h.add(q.signed_distance(p));
+    const Eigen::Vector3d d = i % 3 == 0 ? Eigen::Vector3d(a - p) : jitter;
+    h.add(q.ray_hit(p, d));
+  }
+  const ClosestPoints cp = q.closest_points(P);
+  h.add(cp.points.data(), sizeof(float) * cp.points.size());
+  h.add(cp.distances.data(), sizeof(float) * cp.distances.size());
+  h.add(cp.faces.data(), sizeof(int) * cp.faces.size());
+  h.add(cp.barycentric.data(), sizeof(float) * cp.barycentric.size());
+  const Eigen::VectorXf sd = q.signed_distances(P), ud = q.distances(P);
+  h.add(sd.data(), sizeof(float) * sd.size());
+  h.add(ud.data(), sizeof(float) * ud.size());
+  return h.h;
+}
+
+// The meshes of the golden test: closed bumpy spheres, large enough for several threads, and
+// the same with defects (a missing face, a flipped one, a repeated one, a degenerate one), a
+// flat bottom at +-0 (ties between signed zeros in the boxes) and the faces shuffled.
+std::vector<TriMesh> golden_meshes() {
+  std::mt19937 rng(20240601);
+  std::vector<TriMesh> out;
+  for (int k = 0; k < 8; ++k) {
+    TriMesh m = bumpy_sphere(k < 4 ? 3 : 6, 0.05 * (k % 3), rng);  // 512 or 32768 faces
+    if (k % 2 == 1) {  // defects
+      const Eigen::Index nf = m.F.rows();
+      const Eigen::Index degenerate = rng() % nf, flipped = rng() % nf;
+      const Eigen::Index from = rng() % nf, to = rng() % nf;
+      m.F(degenerate, 1) = m.F(degenerate, 0);
+      std::swap(m.F(flipped, 1), m.F(flipped, 2));
+      m.F.row(to) = m.F.row(from).eval();  // repeated, and face `to` missing
+    }
+    if (k % 4 >= 2) {  // a flat bottom at +0 and -0
+      for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
+        if (m.V(i, 1) < 0.2f) m.V(i, 1) = rng() % 2 ? 0.0f : -0.0f;
+      }
+    }
+    for (Eigen::Index i = m.F.rows() - 1; i > 0; --i) {
+      const Eigen::Index j = rng() % (i + 1);
+      m.F.row(i).swap(m.F.row(j));
+    }
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
+// The hashes of answers_hash() over golden_meshes(), from the MeshQuery before its build was
+// made faster (hash-map edge matching, one thread): the index is built differently now, but
+// not one answer may change.
+TEST(MeshQuery, AnswersMatchGoldenValues) {
+  const uint64_t golden[] = {0x238c673bfb62bf75ull, 0x34ab40faafe44befull, 0xeb8efb58fc3dcdb9ull,
+                             0x5e788a51305194f3ull, 0xdfa0142719d0cba6ull, 0xfc1685c95327e899ull,
+                             0x88db1955b7c787e1ull, 0x08f642028c9159efull};
+  const std::vector<TriMesh> meshes = golden_meshes();
+  ASSERT_EQ(meshes.size(), std::size(golden));
+  for (size_t k = 0; k < meshes.size(); ++k) {
+    std::mt19937 rng(100 + static_cast<unsigned>(k));
+    EXPECT_EQ(answers_hash<MeshQuery>(meshes[k], rng), golden[k]) << "mesh " << k;
+  }
+}
+
+// closed() against a count of the directed edges: each must appear once, and its reverse once.
+TEST(MeshQuery, ClosedMatchesEdgeCountOnDamagedMeshes) {
+  std::mt19937 rng(7);
+  int open = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    TriMesh m = bumpy_sphere(2, 0.1, rng);
+    const int damage = trial % 4;  // 0: none; 1: flip a face; 2: repeat a face; 3: collapse one
+    const Eigen::Index f = rng() % m.F.rows(), g = rng() % m.F.rows();
+    if (damage == 1) std::swap(m.F(f, 0), m.F(f, 1));
+    if (damage == 2) m.F.row(g) = m.F.row(f).eval();
+    if (damage == 3) m.F(f, 2) = m.F(f, 0);
+    std::map<std::pair<int, int>, int> count;
+    for (Eigen::Index i = 0; i < m.F.rows(); ++i) {
+      for (int k = 0; k < 3; ++k) ++count[{m.F(i, k), m.F(i, (k + 1) % 3)}];
+    }
+    bool closed = true;
+    for (const auto& [edge, n] : count) {
+      const auto twin = count.find({edge.second, edge.first});
+      closed = closed && n == 1 && twin != count.end() && twin->second == 1;
+    }
+    EXPECT_EQ(MeshQuery(m).closed(), closed) << "trial " << trial;
+    open += !closed;
+  }
+  EXPECT_GT(open, 30);
+}
+
+// On a closed mesh with shared vertices and edges the nearest distance is the smallest over all
+// triangles, and the sign says which side of the surface a point is on: inside exactly when the
+// ray from the centre through it meets the (star-shaped) surface beyond it.
+TEST(MeshQuery, MatchesBruteForceOnClosedBumpySphere) {
+  std::mt19937 rng(8);
+  const TriMesh m = bumpy_sphere(4, 0.15, rng);
+  const MeshQuery q(m);
+  ASSERT_TRUE(q.closed());
+  std::vector<MeshQuery> singles;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    TriMesh t;
+    t.V.resize(3, 3);
+    for (int k = 0; k < 3; ++k) t.V.row(k) = m.V.row(m.F(f, k));
+    t.F.resize(1, 3);
+    t.F << 0, 1, 2;
+    singles.emplace_back(t);
+  }
+  int inside = 0;
+  for (int i = 0; i < 300; ++i) {
+    Eigen::Vector3d p;
+    for (int k = 0; k < 3; ++k) p[k] = uniform(rng, -1.3, 1.3);
+    double best = std::numeric_limits<double>::infinity();
+    for (const MeshQuery& s : singles) best = std::min(best, s.distance(p));
+    const double sd = q.signed_distance(p);
+    ASSERT_NEAR(std::abs(sd), best, 1e-12) << p.transpose();
+    const double s = q.ray_hit(Eigen::Vector3d::Zero(), p);  // the surface is at s p
+    ASSERT_GT(s, 0);
+    if (std::abs(s - 1) > 1e-3) {
+      EXPECT_EQ(sd < 0, s > 1) << p.transpose();
+      inside += s > 1;
+    }
+  }
+  EXPECT_GT(inside, 50);
 }
 
 }  // namespace
