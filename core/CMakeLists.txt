@@ -27,6 +27,31 @@ target_compile_definitions(imos_core PRIVATE _USE_MATH_DEFINES)
 find_package(TinyGLTF CONFIG REQUIRED)
 target_link_libraries(imos_core PRIVATE TinyGLTF::TinyGLTF)
 
+# The object meshes' disk cache is keyed by the code that builds them: every source of objects/
+# and of the stages it may include (math/, io/), the Eigen and OpenMesh headers that carry
+# their versions, and the compiler and flags (cmake/mesh_generator_hash.cmake).
+file(GLOB_RECURSE mesh_generator_sources CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/math/*.h ${CMAKE_CURRENT_SOURCE_DIR}/math/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/io/*.h ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/objects/*.h ${CMAKE_CURRENT_SOURCE_DIR}/objects/*.cpp)
+get_target_property(eigen_include_dirs Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+find_file(EIGEN_MACROS_H Eigen/src/Core/util/Macros.h PATHS ${eigen_include_dirs} NO_DEFAULT_PATH REQUIRED)
+find_file(OPENMESH_CONFIG_H OpenMesh/Core/System/config.h REQUIRED)
+list(APPEND mesh_generator_sources ${EIGEN_MACROS_H} ${OPENMESH_CONFIG_H})
+string(TOUPPER "${CMAKE_BUILD_TYPE}" build_type)
+set(mesh_toolchain "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION} ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${build_type}}")
+string(REPLACE ";" "|" mesh_generator_list "${mesh_generator_sources}")
+set(mesh_generator_hash_h ${CMAKE_CURRENT_BINARY_DIR}/generated/objects/detail/mesh_generator_hash.h)
+add_custom_command(OUTPUT ${mesh_generator_hash_h}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${mesh_generator_hash_h} -DBASE=${CMAKE_SOURCE_DIR}
+          "-DSOURCES=${mesh_generator_list}" "-DTOOLCHAIN=${mesh_toolchain}"
+          -P ${CMAKE_SOURCE_DIR}/cmake/mesh_generator_hash.cmake
+  DEPENDS ${mesh_generator_sources} ${CMAKE_SOURCE_DIR}/cmake/mesh_generator_hash.cmake
+  COMMENT "Hashing the object mesh generator's sources"
+  VERBATIM)
+target_sources(imos_core PRIVATE ${mesh_generator_hash_h})
+target_include_directories(imos_core PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+
 if(IMOS_WITH_TORCH)
   set(learn_sources)
   foreach(stage ${IMOS_LEARN_STAGES})

@@ -10,7 +10,9 @@
 #include <stdexcept>
 #include <utility>
 
+#include "io/binary_mesh.h"
 #include "objects/catalog.h"
+#include "objects/detail/mesh_generator_hash.h"
 #include "objects/detail/real_meshes.h"
 #include "objects/detail/recipes.h"
 #include "objects/detail/sdf.h"
@@ -67,12 +69,15 @@ TriMesh build(const ObjectInfo& info) {
 
 // ---- disk cache -----------------------------------------------------------------------------
 // Contouring a composed object takes up to a second and decimating it a few more, so built
-// meshes are kept in a cache directory, keyed by everything they depend on: the recipes (the
-// build stamps of the files that make meshes, and kMeshVersion), the catalog size and, for real
-// meshes, the source file's size and modification time. Set IMOS_OBJECTS_CACHE=0 to bypass it.
+// meshes are kept in a cache directory as binary mesh files (io/binary_mesh.h), keyed by
+// everything they depend on: the code that builds them (IMOS_MESH_GENERATOR_HASH, a hash of the
+// sources of objects/ and of the stages below it, and of the toolchain, made by the build), the
+// catalog size and, for real meshes, the source file's size and modification time. The same
+// code rebuilt finds its meshes again; changed code never sees the old ones. Set
+// IMOS_OBJECTS_CACHE=0 to bypass the cache.
 
-// Bump when the meshes change for a reason the build stamps miss (e.g. io::decimate changed).
-constexpr const char* kMeshVersion = "objects-1";
+// Bump when the meshes change for a reason the generator hash misses (a new system libm, say).
+constexpr const char* kMeshVersion = "objects-2";
 
 std::string cache_dir() {
   if (const char* c = std::getenv("IMOS_OBJECTS_CACHE"); c && std::string(c) == "0") return "";
@@ -90,8 +95,7 @@ uint64_t fnv1a(const std::string& s) {
 }
 
 std::string cache_key(const ObjectInfo& info) {
-  std::string k = std::string(kMeshVersion) + "|" + detail::mesh_build_stamp() + "|" + __DATE__ +
-                  " " + __TIME__ + "|" + info.name;
+  std::string k = std::string(kMeshVersion) + "|" + IMOS_MESH_GENERATOR_HASH + "|" + info.name;
   char buf[96];
   std::snprintf(buf, sizeof(buf), "|%.6f,%.6f,%.6f", info.size.x(), info.size.y(), info.size.z());
   k += buf;
@@ -106,14 +110,14 @@ std::string cache_key(const ObjectInfo& info) {
   return buf;
 }
 
-// A cached mesh is used only if it is closed and, for a full mesh, has the catalog size; a
-// decimated one must have at most `max_vertices` (a half-written or foreign file is rebuilt).
+// Only closed meshes are stored (store_cached), and the file's header and checksum catch a
+// truncated, corrupt or foreign file, which is then rebuilt. A full mesh must also have the
+// catalog size, a decimated one at most `max_vertices`.
 bool load_cached(const std::string& path, const ObjectInfo& info, int max_vertices, TriMesh* out) {
   std::error_code ec;
   if (path.empty() || !std::filesystem::is_regular_file(path, ec)) return false;
   try {
-    TriMesh m = io::read_mesh(path);
-    if (!detail::is_closed(m)) return false;
+    TriMesh m = io::read_binary_mesh(path);
     if (max_vertices > 0) {
       if (m.V.rows() > max_vertices) return false;
     } else {
@@ -128,11 +132,11 @@ bool load_cached(const std::string& path, const ObjectInfo& info, int max_vertic
 }
 
 void store_cached(const std::string& path, const TriMesh& m) {
-  if (path.empty()) return;
+  if (path.empty() || !detail::is_closed(m)) return;
   try {
     std::error_code ec;
     std::filesystem::create_directories(std::filesystem::path(path).parent_path(), ec);
-    io::write_mesh(path, m);
+    io::write_binary_mesh(path, m);
   } catch (const std::exception&) {
     // A read-only or full cache only costs time.
   }
@@ -140,7 +144,7 @@ void store_cached(const std::string& path, const TriMesh& m) {
 
 std::string cache_path(const ObjectInfo& info, const std::string& what) {
   const std::string dir = cache_dir();
-  return dir.empty() ? "" : dir + "/" + info.name + "-" + what + "-" + cache_key(info) + ".ply";
+  return dir.empty() ? "" : dir + "/" + info.name + "-" + what + "-" + cache_key(info) + ".mesh";
 }
 
 // Quadric decimation refuses collapses that turn a face by more than its normal-deviation

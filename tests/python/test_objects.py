@@ -228,3 +228,20 @@ def test_cli_export_decimated(imos_bin, tmp_path):
     assert len(V) <= 300
     r = run(imos_bin, "objects", "export", "spoon", "--out", str(out))
     assert r.returncode == 1 and "unknown object 'spoon'" in r.stderr
+
+
+def test_damaged_mesh_cache_is_rebuilt(imos_bin, tmp_path):
+    """A truncated, corrupt or foreign cache file is detected, rebuilt and stored again."""
+    env = {"IMOS_CACHE_DIR": str(tmp_path / "cache")}
+    first, again = tmp_path / "first.obj", tmp_path / "again.obj"
+    r = run(imos_bin, "objects", "export", "cubesmall", "--out", str(first), env=env)
+    assert r.returncode == 0, r.stderr
+    [cached] = (tmp_path / "cache" / "objects").glob("cubesmall-full-*.mesh")
+    good = cached.read_bytes()
+    flipped = good[:100] + bytes([good[100] ^ 1]) + good[101:]
+    for damaged in (good[:-7], flipped, b"ply\nformat ascii 1.0\n"):
+        cached.write_bytes(damaged)
+        r = run(imos_bin, "objects", "export", "cubesmall", "--out", str(again), env=env)
+        assert r.returncode == 0, r.stderr
+        assert again.read_bytes() == first.read_bytes()
+        assert cached.read_bytes() == good

@@ -268,6 +268,4 @@ io::TriMesh read_bunny_js(const std::string& path) {
   return m;
 }
 
-std::string real_meshes_build_stamp() { return __DATE__ " " __TIME__; }
-
 }  // namespace imos::objects::detail

@@ -724,15 +724,6 @@ const std::map<std::string, Recipe>& recipes() {
 
 }  // namespace
 
-std::string sdf_build_stamp();
-std::string shapes_build_stamp();
-std::string real_meshes_build_stamp();
-
-std::string mesh_build_stamp() {
-  return std::string(__DATE__ " " __TIME__) + "|" + sdf_build_stamp() + "|" +
-         shapes_build_stamp() + "|" + real_meshes_build_stamp();
-}
-
 bool has_recipe(const std::string& name) { return recipes().count(name) > 0; }
 
 TriMesh procedural_mesh(const std::string& name) {

@@ -24,11 +24,6 @@ io::TriMesh procedural_mesh(const std::string& name);
 /// subdivision steps round off a low-poly source.
 io::TriMesh union_of_shells(const io::TriMesh& mesh, double h, int smooth = 0);
 
-/// The compile dates of the files that make the meshes (recipes, contouring, parametric
-/// shapes, real-mesh readers): part of the mesh cache key, so a rebuilt recipe is never served
-/// from an old cache.
-std::string mesh_build_stamp();
-
 }  // namespace imos::objects::detail
 
 #endif  // IMOS_OBJECTS_DETAIL_RECIPES_H_

@@ -452,6 +452,4 @@ io::TriMesh contour(const Sdf& s, const Vec3& cell) {
   return m;
 }
 
-std::string sdf_build_stamp() { return __DATE__ " " __TIME__; }
-
 }  // namespace imos::objects::detail

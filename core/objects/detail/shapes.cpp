@@ -423,6 +423,4 @@ bool is_closed(const TriMesh& mesh) {
   return !directed.empty();
 }
 
-std::string shapes_build_stamp() { return __DATE__ " " __TIME__; }
-
 }  // namespace imos::objects::detail
