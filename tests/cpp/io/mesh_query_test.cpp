@@ -141,21 +141,26 @@ TEST(MeshQuery, SphereSignedDistanceMatchesAnalytic) {
   EXPECT_GT(inside, 100);  // the sample covers both sides
 }
 
-// The tree finds the same nearest distance as a brute-force scan.
-TEST(MeshQuery, MatchesBruteForceOnTriangleSoup) {
-  std::mt19937 rng(3);
+// nf separate triangles of size ~0.1 scattered over [-1,1]^3 (an open, unconnected mesh).
+TriMesh triangle_soup(int nf, std::mt19937& rng) {
   std::uniform_real_distribution<float> u(-1, 1);
   TriMesh soup;
-  const int nf = 500;
   soup.V.resize(3 * nf, 3);
   soup.F.resize(nf, 3);
   for (int f = 0; f < nf; ++f) {
     const Eigen::Vector3f c(u(rng), u(rng), u(rng));
-    for (int k = 0; k < 3; ++k) {
-      soup.V.row(3 * f + k) = (c + 0.1f * Eigen::Vector3f(u(rng), u(rng), u(rng))).transpose();
-    }
+    for (int k = 0; k < 3; ++k) soup.V.row(3 * f + k) = (c + 0.1f * Eigen::Vector3f(u(rng), u(rng), u(rng))).transpose();
     soup.F.row(f) << 3 * f, 3 * f + 1, 3 * f + 2;
   }
+  return soup;
+}
+
+// The tree finds the same nearest distance as a brute-force scan.
+TEST(MeshQuery, MatchesBruteForceOnTriangleSoup) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-1, 1);
+  const int nf = 500;
+  const TriMesh soup = triangle_soup(nf, rng);
   const MeshQuery q(soup);
   EXPECT_FALSE(q.closed());
   // Brute force: the distance to each triangle by dense barycentric sampling is an upper bound;
@@ -201,15 +206,8 @@ TEST(MeshQuery, RayHitsTheCubeAndTheSphere) {
 TEST(MeshQuery, RayHitMatchesEveryTriangleOnTriangleSoup) {
   std::mt19937 rng(6);
   std::uniform_real_distribution<float> u(-1, 1);
-  TriMesh soup;
   const int nf = 500;
-  soup.V.resize(3 * nf, 3);
-  soup.F.resize(nf, 3);
-  for (int f = 0; f < nf; ++f) {
-    const Eigen::Vector3f c(u(rng), u(rng), u(rng));
-    for (int k = 0; k < 3; ++k) soup.V.row(3 * f + k) = (c + 0.1f * Eigen::Vector3f(u(rng), u(rng), u(rng))).transpose();
-    soup.F.row(f) << 3 * f, 3 * f + 1, 3 * f + 2;
-  }
+  const TriMesh soup = triangle_soup(nf, rng);
   const MeshQuery q(soup);
   std::vector<MeshQuery> singles;
   for (int f = 0; f < nf; ++f) {
