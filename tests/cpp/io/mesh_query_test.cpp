@@ -155,6 +155,19 @@ TriMesh triangle_soup(int nf, std::mt19937& rng) {
   return soup;
 }
 
+// The brute-force reference: one MeshQuery per triangle of a soup.
+std::vector<MeshQuery> one_query_per_triangle(const TriMesh& soup) {
+  std::vector<MeshQuery> singles;
+  for (int f = 0; f < soup.F.rows(); ++f) {
+    TriMesh t;
+    t.V = soup.V.middleRows(3 * f, 3);
+    t.F.resize(1, 3);
+    t.F << 0, 1, 2;
+    singles.emplace_back(t);
+  }
+  return singles;
+}
+
 // The tree finds the same nearest distance as a brute-force scan.
 TEST(MeshQuery, MatchesBruteForceOnTriangleSoup) {
   std::mt19937 rng(3);
@@ -165,15 +178,7 @@ TEST(MeshQuery, MatchesBruteForceOnTriangleSoup) {
   EXPECT_FALSE(q.closed());
   // Brute force: the distance to each triangle by dense barycentric sampling is an upper bound;
   // a single-triangle MeshQuery gives the exact value.
-  std::vector<MeshQuery> singles;
-  for (int f = 0; f < nf; ++f) {
-    TriMesh t;
-    t.V.resize(3, 3);
-    for (int k = 0; k < 3; ++k) t.V.row(k) = soup.V.row(3 * f + k);
-    t.F.resize(1, 3);
-    t.F << 0, 1, 2;
-    singles.emplace_back(t);
-  }
+  const std::vector<MeshQuery> singles = one_query_per_triangle(soup);
   for (int i = 0; i < 200; ++i) {
     const Eigen::Vector3d p(1.5 * u(rng), 1.5 * u(rng), 1.5 * u(rng));
     double best = std::numeric_limits<double>::infinity();
@@ -209,14 +214,7 @@ TEST(MeshQuery, RayHitMatchesEveryTriangleOnTriangleSoup) {
   const int nf = 500;
   const TriMesh soup = triangle_soup(nf, rng);
   const MeshQuery q(soup);
-  std::vector<MeshQuery> singles;
-  for (int f = 0; f < nf; ++f) {
-    TriMesh t;
-    t.V = soup.V.middleRows(3 * f, 3);
-    t.F.resize(1, 3);
-    t.F << 0, 1, 2;
-    singles.emplace_back(t);
-  }
+  const std::vector<MeshQuery> singles = one_query_per_triangle(soup);
   int hits = 0;
   for (int i = 0; i < 600; ++i) {
     const Eigen::Vector3d o(2 * u(rng), 2 * u(rng), 2 * u(rng));
